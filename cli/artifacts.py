@@ -1,0 +1,50 @@
+"""`marskit artifacts list | show REF | lineage REF`."""
+
+from __future__ import annotations
+
+import json
+
+import typer
+from rich.table import Table
+
+from marskit.artifacts import ArtifactStore
+from marskit_cli.common import console
+
+app = typer.Typer(help="List, inspect and trace the versioned artifacts under MARSKIT_HOME.",
+                  no_args_is_help=True)
+
+
+@app.command("list")
+def list_artifacts() -> None:
+    """Every artifact version: name, kind, environment, created, headline metric."""
+    artifacts = ArtifactStore().list()
+    if not artifacts:
+        console.print("no artifacts yet (they appear after `marskit pretrain` or `marskit finetune`)")
+        return
+    table = Table("ref", "kind", "environment", "created", "parents")
+    for artifact in artifacts:
+        parents = ", ".join(p.get("ref") or p.get("id", "?") for p in artifact.manifest["parents"])
+        table.add_row(artifact.ref, artifact.kind, artifact.manifest["environment"].get("id", ""),
+                      artifact.manifest["created"], parents)
+    console.print(table)
+
+
+@app.command("show")
+def show(ref: str = typer.Argument(..., help="NAME, NAME:latest, NAME:vK or an artifact folder.")) -> None:
+    """The verified manifest of one artifact, as JSON."""
+    artifact = ArtifactStore().load(ref)
+    console.print(f"[bold]{artifact.ref}[/bold] ({artifact.kind}) at {artifact.path}")
+    console.print_json(json.dumps(artifact.manifest))
+
+
+@app.command("lineage")
+def lineage(ref: str = typer.Argument(..., help="NAME, NAME:latest, NAME:vK or an artifact folder.")) -> None:
+    """Walk the parents from an artifact down to the dataset it was trained on."""
+    for depth, entry in enumerate(ArtifactStore().lineage(ref)):
+        arrow = "  " * depth + ("└─ " if depth else "")
+        if entry["type"] == "artifact":
+            status = f"  [{entry['status']}]" if "status" in entry else ""
+            console.print(f"{arrow}{entry['kind']} [bold]{entry['ref']}[/bold]{status}")
+        else:
+            fingerprint = entry.get("fingerprint", "")[:16]
+            console.print(f"{arrow}dataset [bold]{entry.get('id')}[/bold]  fingerprint {fingerprint}…")

@@ -1,0 +1,3 @@
+from marskit_cli.main import main
+
+main()

@@ -1,0 +1,103 @@
+"""Run folders: `MARSKIT_HOME/runs/RUN_ID/` with the config used, CSV and tensorboard logs, checkpoints."""
+
+from __future__ import annotations
+
+import csv
+import json
+import secrets
+from collections.abc import Callable
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from marskit.errors import RunError
+from marskit.home import ensure_writable, runs_root
+
+CONFIG = "config.json"
+CHECKPOINT = "checkpoint"
+
+ProgressCallback = Callable[[int, int, dict[str, float]], None]
+"""Called as `progress(done, total, latest_metrics)`; the CLI draws a progress bar from it."""
+
+
+class Run:
+    """One training run's folder. Logs go to `GROUP.csv` and tensorboard under the tag `GROUP/key`."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._writer: Any = None
+
+    @property
+    def id(self) -> str:
+        return self.path.name
+
+    @classmethod
+    def create(cls, stage: str, name: str, config: dict[str, Any]) -> Run:
+        root = ensure_writable(runs_root())
+        stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+        path = root / f"{stage}-{name}-{stamp}-{secrets.token_hex(2)}"
+        path.mkdir()
+        (path / CONFIG).write_text(json.dumps({"stage": stage, "name": name, "config": config}, indent=2))
+        return cls(path)
+
+    @classmethod
+    def open(cls, run: str | Path, stage: str) -> Run:
+        """An existing run to resume, by id (a folder name under runs/) or path."""
+        path = Path(run) if Path(run).is_dir() else runs_root() / str(run)
+        if not (path / CONFIG).is_file():
+            known = sorted(p.name for p in runs_root().glob(f"{stage}-*")) if runs_root().is_dir() else []
+            hint = f" (runs of this stage: {', '.join(known[-5:])})" if known else ""
+            raise RunError(f"no run {run!r} to resume{hint}")
+        recorded = json.loads((path / CONFIG).read_text())
+        if recorded.get("stage") != stage:
+            raise RunError(f"run {run!r} is a {recorded.get('stage')} run, not a {stage} run")
+        if not (path / CHECKPOINT).is_dir():
+            raise RunError(f"run {run!r} has no checkpoint yet; start it again instead of resuming")
+        return cls(path)
+
+    def recorded(self) -> dict[str, Any]:
+        return json.loads((self.path / CONFIG).read_text())
+
+    @property
+    def checkpoint(self) -> Path:
+        return self.path / CHECKPOINT
+
+    def log(self, group: str, step: int, metrics: dict[str, float]) -> None:
+        file = self.path / f"{group}.csv"
+        new = not file.exists()
+        with open(file, "a", newline="") as handle:
+            writer = csv.writer(handle)
+            if new:
+                writer.writerow(["step", *metrics])
+            writer.writerow([step, *(f"{v:.6g}" for v in metrics.values())])
+        tensorboard = self._tensorboard()
+        for key, value in metrics.items():
+            tensorboard.add_scalar(f"{group}/{key}", value, step)
+
+    def read_log(self, group: str) -> list[dict[str, float]]:
+        file = self.path / f"{group}.csv"
+        if not file.exists():
+            return []
+        with open(file, newline="") as handle:
+            return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(handle)]
+
+    def truncate_logs(self, step: int) -> None:
+        """Drop CSV rows written after `step` (the last checkpoint) so a resumed run logs them once."""
+        for file in self.path.glob("*.csv"):
+            lines = file.read_text().splitlines(keepends=True)
+            kept = lines[:1] + [line for line in lines[1:] if int(line.split(",", 1)[0]) <= step]
+            file.write_text("".join(kept))
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+
+    def _tensorboard(self) -> Any:
+        if self._writer is None:
+            try:
+                from torch.utils.tensorboard import SummaryWriter
+            except ImportError as exc:  # pragma: no cover - tensorboard is a dependency
+                raise RunError(f"tensorboard logging is unavailable: {exc}") from None
+            self._writer = SummaryWriter(log_dir=str(self.path / "tensorboard"))
+        return self._writer
