@@ -16,13 +16,18 @@ from marskit.errors import MarskitError
 class MarskitGroup(TyperGroup):
     """Turns every failure into one line; `--debug` (anywhere before the sub-command) shows tracebacks."""
 
-    def main(self, args: Any = None, prog_name: Any = None, complete_var: Any = None,
-             standalone_mode: bool = True, **extra: Any) -> Any:
+    def main(
+        self,
+        args: Any = None,
+        prog_name: Any = None,
+        complete_var: Any = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
         argv = list(sys.argv[1:] if args is None else args)
         debug = "--debug" in argv
         try:
-            return super().main(argv, prog_name or "marskit", complete_var,
-                                standalone_mode=False, **extra)
+            return super().main(argv, prog_name or "marskit", complete_var, standalone_mode=False, **extra)
         except click.exceptions.Exit as exc:
             sys.exit(exc.exit_code)
         except click.UsageError as exc:

@@ -10,8 +10,9 @@ from rich.table import Table
 from marskit.artifacts import ArtifactStore
 from marskit_cli.common import console
 
-app = typer.Typer(help="List, inspect and trace the versioned artifacts under MARSKIT_HOME.",
-                  no_args_is_help=True)
+app = typer.Typer(
+    help="List, inspect and trace the versioned artifacts under MARSKIT_HOME.", no_args_is_help=True
+)
 
 
 @app.command("list")
@@ -24,8 +25,13 @@ def list_artifacts() -> None:
     table = Table("ref", "kind", "environment", "created", "parents")
     for artifact in artifacts:
         parents = ", ".join(p.get("ref") or p.get("id", "?") for p in artifact.manifest["parents"])
-        table.add_row(artifact.ref, artifact.kind, artifact.manifest["environment"].get("id", ""),
-                      artifact.manifest["created"], parents)
+        table.add_row(
+            artifact.ref,
+            artifact.kind,
+            artifact.manifest["environment"].get("id", ""),
+            artifact.manifest["created"],
+            parents,
+        )
     console.print(table)
 
 

@@ -2,8 +2,8 @@
 
 __version__ = "0.1.0"
 
-from marskit.artifacts import Artifact, ArtifactStore  # noqa: E402
-from marskit.errors import (  # noqa: E402
+from marskit.artifacts import Artifact, ArtifactStore
+from marskit.errors import (
     ArtifactError,
     CompatibilityError,
     ConfigError,

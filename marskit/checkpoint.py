@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from marskit.atomic import replace_dir, staging_dir
@@ -36,7 +37,7 @@ def load_state(folder: Path, device: torch.device | str = "cpu") -> dict[str, An
     try:
         structure = json.loads((folder / STRUCTURE).read_text())
         tensors = load_file(str(folder / TENSORS), device=str(device))
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, SafetensorError) as exc:
         raise RunError(f"checkpoint {folder} cannot be read ({exc}); start a new run instead") from None
     return _join(structure, tensors)
 
@@ -49,8 +50,12 @@ def _split(value: Any, tensors: dict[str, torch.Tensor], key: str) -> Any:
         tensors[key] = torch.from_numpy(np.ascontiguousarray(value))
         return {"__ndarray__": key}
     if isinstance(value, dict):
-        return {"__dict__": [[_split(k, tensors, f"{key}.k{i}"), _split(v, tensors, f"{key}.{i}")]
-                             for i, (k, v) in enumerate(value.items())]}
+        return {
+            "__dict__": [
+                [_split(k, tensors, f"{key}.k{i}"), _split(v, tensors, f"{key}.{i}")]
+                for i, (k, v) in enumerate(value.items())
+            ]
+        }
     if isinstance(value, list | tuple):
         items = [_split(v, tensors, f"{key}.{i}") for i, v in enumerate(value)]
         return {"__tuple__": items} if isinstance(value, tuple) else items

@@ -6,7 +6,7 @@ import csv
 import json
 import secrets
 from collections.abc import Callable
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +34,7 @@ class Run:
     @classmethod
     def create(cls, stage: str, name: str, config: dict[str, Any]) -> Run:
         root = ensure_writable(runs_root())
-        stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+        stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
         path = root / f"{stage}-{name}-{stamp}-{secrets.token_hex(2)}"
         path.mkdir()
         (path / CONFIG).write_text(json.dumps({"stage": stage, "name": name, "config": config}, indent=2))

@@ -100,8 +100,14 @@ class ArtifactStore:
             version = max(self.versions(name), default=0) + 1
             while True:
                 manifest = build_manifest(
-                    kind=kind, name=name, version=version, folder=tmp, config=config,
-                    metrics=metrics or {}, environment=environment or {}, parents=parents or [],
+                    kind=kind,
+                    name=name,
+                    version=version,
+                    folder=tmp,
+                    config=config,
+                    metrics=metrics or {},
+                    environment=environment or {},
+                    parents=parents or [],
                 )
                 (tmp / MANIFEST).write_bytes(manifest_bytes(manifest))
                 try:
@@ -132,7 +138,9 @@ class ArtifactStore:
             return path
         match = _REF.match(str(ref))
         if match is None:
-            raise ArtifactError(f"{ref!r} is neither an artifact folder nor a ref (NAME, NAME:latest, NAME:vK)")
+            raise ArtifactError(
+                f"{ref!r} is neither an artifact folder nor a ref (NAME, NAME:latest, NAME:vK)"
+            )
         name = match["name"]
         versions = self.versions(name)
         if not versions:

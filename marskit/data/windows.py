@@ -24,9 +24,7 @@ from marskit.errors import DatasetError
 log = logging.getLogger(__name__)
 
 
-def transition_scale(
-    actions: np.ndarray, low: np.ndarray, high: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def transition_scale(actions: np.ndarray, low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """eta and zeta of action sequences `actions` (..., c, act_dim).
 
     zeta_d = sum_i |a_{i+1,d} - a_{i,d}| (one value per action dimension);
@@ -79,14 +77,22 @@ class Windows:
         return WindowBatch(actions, states, states[:, -1] - states[:, 0], eta, zeta)
 
     def subset(self, mask: np.ndarray) -> Windows:
-        return Windows(self.interval, self.observations, self.actions, self.obs_starts[mask],
-                       self.act_starts[mask], self.episode[mask], self.low, self.high)
+        return Windows(
+            self.interval,
+            self.observations,
+            self.actions,
+            self.obs_starts[mask],
+            self.act_starts[mask],
+            self.episode[mask],
+            self.low,
+            self.high,
+        )
 
     def split(self, val_fraction: float, seed: int) -> tuple[Windows, Windows]:
         """Train/validation split by whole episodes, so overlapping windows never leak across."""
         episodes = np.unique(self.episode)
         rng = np.random.default_rng(seed)
-        n_val = int(round(len(episodes) * val_fraction))
+        n_val = round(len(episodes) * val_fraction)
         if val_fraction > 0 and len(episodes) >= 2:
             n_val = min(max(n_val, 1), len(episodes) - 1)
             val = np.isin(self.episode, rng.permutation(episodes)[:n_val])
@@ -122,8 +128,9 @@ def make_windows(
         obs_offset += length + 1
         act_offset += length
     if skipped:
-        log.warning("skipped %d of %d episodes shorter than the interval %d",
-                    skipped, len(episodes), interval)
+        log.warning(
+            "skipped %d of %d episodes shorter than the interval %d", skipped, len(episodes), interval
+        )
     if not act_starts:
         longest = max((len(e) for e in episodes), default=0)
         raise DatasetError(
