@@ -198,5 +198,5 @@ class ArtifactStore:
 def check_name(name: str) -> None:
     if not _NAME.match(name):
         raise ArtifactError(
-            f"invalid artifact name {name!r}: use letters, digits, '.', '_' and '-', starting with a letter or digit"
+            f"invalid artifact name {name!r}: use letters, digits, '.', '_' and '-' (first a letter or digit)"
         )
