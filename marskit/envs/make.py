@@ -32,16 +32,19 @@ def register_robotics() -> None:
 
 
 def flatten_observation(observation: Any) -> np.ndarray:
-    """The shared flattening rule: a Box observation as is, a goal Dict as observation ++ desired_goal."""
+    """The shared flattening rule: a Box observation as is, a goal Dict as observation ++ goal."""
     if isinstance(observation, dict):
-        return np.concatenate([observation["observation"], observation["desired_goal"]]).astype(np.float64)
+        parts = [observation["observation"], observation["desired_goal"]]
+        return np.concatenate(parts).astype(np.float64)
     return np.asarray(observation, dtype=np.float64)
 
 
-class FlattenGoalObservation(gym.ObservationWrapper):
+class FlattenGoalObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """Applies `flatten_observation` to a goal-conditioned Dict observation space."""
 
     def __init__(self, env: gym.Env) -> None:
+        # recorded so that `env.spec.make()` (used by gymnasium's checker) can rebuild the stack
+        gym.utils.RecordConstructorArgs.__init__(self)
         super().__init__(env)
         space = env.observation_space
         assert isinstance(space, gym.spaces.Dict)
@@ -66,7 +69,8 @@ def make_env(env_id: str, **kwargs: Any) -> gym.Env:
     space = env.observation_space
     if isinstance(space, gym.spaces.Dict):
         if not {"observation", "desired_goal"} <= set(space.spaces):
-            raise CompatibilityError(f"{env_id}: Dict observations need 'observation' and 'desired_goal'")
+            need = "'observation' and 'desired_goal'"
+            raise CompatibilityError(f"{env_id}: Dict observations need {need}")
         env = FlattenGoalObservation(env)
     elif not isinstance(space, gym.spaces.Box):
         raise CompatibilityError(f"{env_id}: observation space {space} is not a Box or a goal Dict")
