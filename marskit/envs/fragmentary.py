@@ -1,0 +1,156 @@
+"""The executor of a fragmentary interaction MDP (FIMDP): one decision, k open-loop steps.
+
+The agent sees s_t and sends u_t = (a_t, ..., a_{t+L-1}) with L = `sequence_length`. The schedule
+draws the interval k until the next observation arrives; the executor plays u_t open-loop for k
+steps (or fewer when the episode ends) and returns the state at arrival with the summed reward.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+
+from marskit.envs.make import check_box_actions, make_env
+from marskit.envs.schedules import Schedule, parse_schedule
+from marskit.errors import CompatibilityError, ConfigError
+
+Exhausted = Literal["hold", "zero"]
+
+
+class FragmentaryInteraction(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Plays an action sequence open-loop until the next observation arrives.
+
+    When the drawn interval k exceeds `sequence_length` the sequence is used up before the next
+    observation: `exhausted="hold"` repeats its last action, `"zero"` sends the zero action clipped
+    into the bounds. `info` carries what happened in between (for training only: the agent never
+    sees it at decision time): `executed_steps`, `interval`, `step_rewards`, `executed_actions` and
+    `observations` (s_t..s_{t+executed_steps}).
+
+    `schedule` may be a spec string ("uniform:10"); the spec is what `env.spec` records, so that
+    gymnasium can rebuild the wrapper and serialise its spec.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        schedule: Schedule | str,
+        sequence_length: int | None = None,
+        exhausted: Exhausted = "hold",
+    ) -> None:
+        if isinstance(schedule, str):
+            schedule = parse_schedule(schedule)
+        gym.utils.RecordConstructorArgs.__init__(
+            self, schedule=schedule.spec, sequence_length=sequence_length, exhausted=exhausted
+        )
+        super().__init__(env)
+        single = check_box_actions(env)
+        obs_space = env.observation_space
+        if not isinstance(obs_space, gym.spaces.Box):
+            raise CompatibilityError(
+                f"the executor needs a Box observation space, got {obs_space}; "
+                "create the environment with marskit.envs.make_env to flatten goal observations"
+            )
+        if exhausted not in ("hold", "zero"):
+            raise ConfigError(f"exhausted must be 'hold' or 'zero', got {exhausted!r}")
+        length = schedule.c_max if sequence_length is None else sequence_length
+        if isinstance(length, bool) or int(length) != length or length < 1:
+            raise ConfigError(f"sequence_length must be an integer >= 1, got {sequence_length!r}")
+        self.schedule = schedule
+        self.sequence_length = int(length)
+        self.exhausted: Exhausted = exhausted
+        self.act_dim = int(single.shape[0])
+        self.obs_dim = int(np.prod(obs_space.shape))
+        self._obs_dtype = obs_space.dtype
+        self._low = single.low.astype(np.float32)
+        self._high = single.high.astype(np.float32)
+        shape = (self.sequence_length, self.act_dim)
+        self._shape = shape
+        self.action_space = gym.spaces.Box(
+            np.broadcast_to(self._low, shape), np.broadcast_to(self._high, shape), dtype=np.float32
+        )
+        # the action sent once the sequence is used up, for the "zero" rule
+        self._zero = np.clip(np.zeros(self.act_dim, np.float32), self._low, self._high)
+        self._last_obs: np.ndarray | None = None
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Seeds the inner env with `seed` and the schedule with a seed derived from it."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        if seed is not None:
+            self.schedule.seed(schedule_seed(seed))
+        self._last_obs = obs
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        if self._last_obs is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        sequence = self._checked(action)
+        k = self.schedule.sample()
+        planned = self._extend(sequence, k)
+        rewards = np.zeros(k, np.float64)
+        observations = np.empty((k + 1, self.obs_dim), self._obs_dtype)
+        observations[0] = np.reshape(self._last_obs, -1)
+        env_step = self.env.step
+        total = 0.0
+        terminated = truncated = False
+        info: dict[str, Any] = {}
+        executed = 0
+        obs = self._last_obs
+        while executed < k and not (terminated or truncated):
+            obs, reward, terminated, truncated, info = env_step(planned[executed])
+            reward = float(reward)
+            total += reward
+            rewards[executed] = reward
+            executed += 1
+            observations[executed] = np.reshape(obs, -1)
+        self._last_obs = obs
+        info = dict(info)
+        info["executed_steps"] = executed
+        info["interval"] = k
+        info["step_rewards"] = rewards[:executed]
+        info["executed_actions"] = planned[:executed]
+        info["observations"] = observations[: executed + 1]
+        return obs, total, bool(terminated), bool(truncated), info
+
+    def _checked(self, action: Any) -> np.ndarray:
+        """The sequence as float32, refused if malformed (before any physics step), then clipped."""
+        sequence = np.asarray(action, dtype=np.float32)
+        if sequence.shape != self._shape:
+            raise ValueError(
+                f"expected an action sequence of shape {self._shape} "
+                f"(sequence_length, act_dim), got shape {sequence.shape}"
+            )
+        if not np.isfinite(sequence).all():
+            raise ValueError("the action sequence contains NaN or inf; no step was executed")
+        # minimum/maximum is several times cheaper than np.clip on arrays this small
+        return np.minimum(np.maximum(sequence, self._low), self._high)
+
+    def _extend(self, sequence: np.ndarray, k: int) -> np.ndarray:
+        """The k actions the executor will play: the sequence, then the exhausted rule."""
+        length = self.sequence_length
+        if k <= length:
+            return sequence[:k]
+        filler = sequence[-1] if self.exhausted == "hold" else self._zero
+        return np.concatenate([sequence, np.broadcast_to(filler, (k - length, self.act_dim))])
+
+
+def schedule_seed(seed: int) -> int:
+    """A schedule seed derived from the episode seed, independent of the env's own stream."""
+    state = np.random.SeedSequence(entropy=seed, spawn_key=(0x5C4ED,)).generate_state(1)
+    return int(state[0])
+
+
+def make_fragmentary(
+    env_id: str,
+    schedule: str | Schedule,
+    *,
+    sequence_length: int | None = None,
+    exhausted: Exhausted = "hold",
+    **env_kwargs: Any,
+) -> FragmentaryInteraction:
+    """`make_env(env_id, **env_kwargs)` under an executor; `schedule` may be a spec string."""
+    env = make_env(env_id, **env_kwargs)
+    return FragmentaryInteraction(env, schedule, sequence_length, exhausted)
