@@ -162,23 +162,37 @@ class Trace(Schedule):
 
 
 def parse_schedule(spec: str) -> Schedule:
-    """`constant:8`, `uniform:10`, `bernoulli:0.3:10`, `trace:FILE` (or an inline `trace:3,5,2`)."""
-    kind, _, rest = spec.strip().partition(":")
-    args = rest.split(":") if rest else []
+    """`constant:8`, `uniform:10`, `bernoulli:0.3:10`, `trace:FILE` (or an inline `trace:3,5,2`).
+
+    Every refusal names the accepted forms, so a mistyped command-line option is fixed in one go.
+    """
     try:
-        if kind == "constant" and len(args) == 1:
-            return Constant(int(args[0]))
-        if kind == "uniform" and len(args) == 1:
-            return UniformRandom(int(args[0]))
-        if kind == "bernoulli" and len(args) == 2:
-            return BernoulliLoss(float(args[0]), int(args[1]))
-    except ValueError as exc:
-        if isinstance(exc, ConfigError):
-            raise
-        raise _malformed(spec) from None
+        return _parse(spec.strip())
+    except ConfigError as exc:
+        message = f"bad schedule {spec!r}: {exc}; accepted forms: {SCHEDULE_FORMS}"
+        raise ConfigError(message) from None
+
+
+def _parse(spec: str) -> Schedule:
+    kind, _, rest = spec.partition(":")
+    args = rest.split(":") if rest else []
+    if kind == "constant" and len(args) == 1:
+        return Constant(_number(args[0], int))
+    if kind == "uniform" and len(args) == 1:
+        return UniformRandom(_number(args[0], int))
+    if kind == "bernoulli" and len(args) == 2:
+        return BernoulliLoss(_number(args[0], float), _number(args[1], int))
     if kind == "trace" and rest:
         return _parse_trace(rest)
-    raise _malformed(spec)
+    raise ConfigError("unknown kind or wrong number of fields")
+
+
+def _number(text: str, kind: type[int] | type[float]) -> int | float:
+    try:
+        return kind(text)
+    except ValueError:
+        expected = "an integer" if kind is int else "a number"
+        raise ConfigError(f"{text!r} is not {expected}") from None
 
 
 def _parse_trace(rest: str) -> Trace:
@@ -205,7 +219,3 @@ def _positive_int(value: int, what: str) -> int:
     if not ok:
         raise ConfigError(f"{what} must be an integer >= 1, got {value!r}")
     return int(value)
-
-
-def _malformed(spec: str) -> ConfigError:
-    return ConfigError(f"malformed schedule {spec!r}; accepted forms: {SCHEDULE_FORMS}")
