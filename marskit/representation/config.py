@@ -1,0 +1,60 @@
+"""The sc-VAE pretraining config (DESIGN section 2); the same object goes into the run and the artifact."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Literal
+
+from marskit.errors import ConfigError
+
+Reduction = Literal["sum", "mean"]
+ActionHead = Literal["tanh", "linear"]
+
+
+@dataclass(frozen=True)
+class RepresentationConfig:
+    """Hyperparameters of the sc-VAE and its pretraining; defaults are the measured better setting."""
+
+    interval: int = 8  # c: actions per window, the executor's c_max (paper default 8)
+    latent_dim: int = 8  # d1: size of the latent z (paper default 8)
+    hidden: int = 256  # width of every hidden layer (paper Table 3: 256)
+    kl_weight: float = 0.05  # weight of KL(q || N(0, I)); paper 0.5 with "mean" (collapses, DESIGN)
+    beta: float = 5.0  # weight of the dynamics term beta * L_dy (paper Eq. 8: 5)
+    lr: float = 1e-4  # Adam learning rate (paper Table 4: 1e-4)
+    batch_size: int = 128  # windows per gradient step (paper Table 4: 128)
+    steps: int = 20_000  # gradient steps of pretraining
+    seed: int = 0  # seeds weights, the train/validation split, batches and the reparameterisation
+    val_fraction: float = 0.1  # share of episodes held out for validation (0 = no validation)
+    standardize_states: bool = True  # standardise states and residuals with dataset statistics
+    use_scale: bool = True  # condition on eta and predict zeta (False: a c-VAE, the ablation)
+    use_dynamics: bool = True  # the dynamics head and beta * L_dy (paper Eq. 6-7)
+    reduction: Reduction = "sum"  # "sum": terms summed over elements; "mean": per element (paper)
+    action_head: ActionHead = "tanh"  # "tanh": u_hat squashed into the bounds; "linear": clip at decode
+    patience: int = 0  # evaluations without a better validation loss before stopping (0 = never)
+    eval_interval: int = 500  # steps between train/validation logs (and progress updates)
+    checkpoint_interval: int = 2_000  # steps between resumable checkpoints (a multiple of eval_interval)
+    bound_percentiles: tuple[float, float] = (2.0, 98.0)  # latent bounds: percentiles of encoded means
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(f"{f.name} must be a finite number, got {value}")
+        positive = ("interval", "latent_dim", "hidden", "batch_size", "eval_interval", "checkpoint_interval")
+        for name in positive:
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.steps < 0 or self.patience < 0:
+            raise ConfigError(f"steps and patience must be >= 0, got {self.steps} and {self.patience}")
+        if self.kl_weight < 0 or self.beta < 0 or self.lr <= 0:
+            raise ConfigError("kl_weight and beta must be >= 0 and lr > 0")
+        if not 0.0 <= self.val_fraction < 1.0:
+            raise ConfigError(f"val_fraction must be in [0, 1), got {self.val_fraction}")
+        if self.checkpoint_interval % self.eval_interval:
+            raise ConfigError("checkpoint_interval must be a multiple of eval_interval")
+        low, high = self.bound_percentiles
+        if not 0.0 <= low < high <= 100.0:
+            raise ConfigError(f"bound_percentiles must satisfy 0 <= low < high <= 100, got {low, high}")
+        if self.reduction not in ("sum", "mean") or self.action_head not in ("tanh", "linear"):
+            raise ConfigError("reduction must be sum|mean and action_head tanh|linear")
