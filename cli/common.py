@@ -52,8 +52,7 @@ def progress_bar(description: str, unit: str = "steps") -> Iterator[ProgressCall
 
         def update(done: int, total: int, metrics: dict[str, float]) -> None:
             elapsed = progress.tasks[task].elapsed or 0.0
-            started = progress.tasks[task].fields.get("start", done)
-            rate = f"{(done - started) / elapsed:,.0f}" if elapsed > 0.5 else "-"
+            rate = f"{done / elapsed:,.0f}" if elapsed > 0.5 else "-"
             info = "  ".join(f"{k} {v:.4g}" for k, v in metrics.items())
             progress.update(task, completed=done, total=total, rate=rate, info=info)
 

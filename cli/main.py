@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
-from marskit_cli import artifacts
+from marskit_cli import artifacts, finetune
 from marskit_cli.app import app
 
 app.add_typer(artifacts.app, name="artifacts")
+app.command("finetune")(finetune.finetune)
+app.command("baseline")(finetune.baseline)
+app.command("evaluate")(finetune.evaluate)
 
 
 def main() -> None:

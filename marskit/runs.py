@@ -32,12 +32,15 @@ class Run:
         return self.path.name
 
     @classmethod
-    def create(cls, stage: str, name: str, config: dict[str, Any]) -> Run:
+    def create(cls, stage: str, name: str, config: dict[str, Any], **recorded: Any) -> Run:
+        """A new run folder; `recorded` (e.g. the input refs) is stored beside the config."""
         root = ensure_writable(runs_root())
         stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
         path = root / f"{stage}-{name}-{stamp}-{secrets.token_hex(2)}"
         path.mkdir()
-        (path / CONFIG).write_text(json.dumps({"stage": stage, "name": name, "config": config}, indent=2))
+        (path / CONFIG).write_text(
+            json.dumps({"stage": stage, "name": name, "config": config, **recorded}, indent=2)
+        )
         return cls(path)
 
     @classmethod

@@ -7,7 +7,9 @@ Dict observations (gymnasium-robotics goal environments such as PointMaze) are f
 
 from __future__ import annotations
 
+import contextlib
 import difflib
+import io
 import warnings
 from typing import Any
 
@@ -23,7 +25,8 @@ def register_robotics() -> None:
     """Register gymnasium-robotics environments once (quietly: its import warns about Adroit)."""
     global _registered
     if not _registered:
-        with warnings.catch_warnings():
+        # its import prints a notice about Adroit rewards to stderr, unrelated to marskit's envs
+        with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
             warnings.simplefilter("ignore")
             import gymnasium_robotics
 

@@ -1,0 +1,123 @@
+"""Algorithm 1's representation updates during finetuning.
+
+Every executed step is recorded as a trajectory, so the sc-VAE keeps training on the c-step windows
+that the current policy actually plays (random-policy data shows the decoder only near-start states:
+random Hopper episodes last ~18 steps). After each update the latent bounds are refreshed and every
+stored latent action is re-encoded from its executed sequence, so that the critic's Q(s, a) keeps
+describing what was played under the new decoder.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from marskit.data.episodes import Episode
+from marskit.data.windows import Windows, make_windows
+from marskit.learners import ReplayBuffer
+from marskit.representation import Representation, RepresentationTrainer
+
+_ENCODE_CHUNK = 8192
+_BOUND_SAMPLE = 50_000
+
+
+class OnlineRepresentation:
+    """Records executed steps, updates the representation on them, re-encodes the replay buffer."""
+
+    def __init__(
+        self,
+        representation: Representation,
+        trainer: RepresentationTrainer,
+        base_episodes: list[Episode],
+        seed: int,
+    ) -> None:
+        self.representation = representation
+        self.trainer = trainer
+        self.base_episodes = base_episodes
+        self.rng = np.random.default_rng(seed)
+        self.online: list[Episode] = []
+        self._obs: list[np.ndarray] = []
+        self._actions: list[np.ndarray] = []
+
+    def start_episode(self, obs: np.ndarray) -> None:
+        self._close_episode()
+        self._obs = [np.asarray(obs, dtype=np.float32).reshape(1, -1)]
+        self._actions = []
+
+    def record(self, info: dict[str, Any]) -> None:
+        """Append the steps of one decision (the executor's privileged `info`)."""
+        self._obs.append(np.asarray(info["observations"][1:], dtype=np.float32))
+        self._actions.append(np.asarray(info["executed_actions"], dtype=np.float32))
+
+    def windows(self) -> Windows:
+        rep = self.representation
+        episodes = self.base_episodes + self.online + self._current()
+        return make_windows(episodes, rep.interval, rep.action_low, rep.action_high)
+
+    def update(self, steps: int, batch_size: int, buffer: ReplayBuffer | None) -> dict[str, float]:
+        """`steps` sc-VAE gradient steps on all recorded windows, new bounds, re-encoded `buffer`."""
+        windows = self.windows()
+        metrics: dict[str, float] = {}
+        for _ in range(steps):
+            metrics = self.trainer.step(self.trainer.sample(windows, batch_size))
+        sample = self.rng.choice(len(windows), min(len(windows), _BOUND_SAMPLE), replace=False)
+        self.trainer.refresh_bounds(windows.subset(np.sort(sample)))
+        if buffer is not None:
+            self.reencode(buffer)
+        return metrics
+
+    def reencode(self, buffer: ReplayBuffer) -> None:
+        """Rewrite every stored latent action as the encoding of its executed sequence."""
+        rep = self.representation
+        size, c = len(buffer), rep.interval
+        data = buffer.data
+        for start in range(0, size, _ENCODE_CHUNK):
+            rows = slice(start, min(size, start + _ENCODE_CHUNK))
+            sequences = data["sequence"][rows].reshape(-1, c, rep.act_dim)
+            states = data["states"][rows].reshape(-1, c + 1, rep.obs_dim)
+            data["action"][rows] = rep.encode(sequences, states)
+
+    def state(self) -> dict[str, Any]:
+        episodes = self.online + self._current()
+        return {
+            "trainer": self.trainer.state(),
+            "rng": self.rng.bit_generator.state,
+            "observations": [e.observations for e in episodes],
+            "actions": [e.actions for e in episodes],
+            "open": bool(self._obs),
+        }
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        self.trainer.load_state(state["trainer"])
+        self.rng.bit_generator.state = state["rng"]
+        episodes = [_episode(o, a) for o, a in zip(state["observations"], state["actions"], strict=True)]
+        if state["open"] and episodes:
+            last = episodes.pop()
+            self._obs, self._actions = [last.observations], [last.actions]
+        else:
+            self._obs, self._actions = [], []
+        self.online = episodes
+
+    def _close_episode(self) -> None:
+        if self._actions:
+            self.online.extend(self._current())
+        self._obs, self._actions = [], []
+
+    def _current(self) -> list[Episode]:
+        if not self._actions:
+            return []
+        return [_episode(np.concatenate(self._obs), np.concatenate(self._actions))]
+
+
+def _episode(observations: np.ndarray, actions: np.ndarray) -> Episode:
+    steps = len(actions)
+    return Episode(observations, actions, np.zeros(steps), np.zeros(steps, bool), np.zeros(steps, bool))
+
+
+def pad_states(observations: np.ndarray, length: int) -> np.ndarray:
+    """s_t..s_{t+k} padded to `length` rows by repeating the last (an episode ended early)."""
+    if len(observations) >= length:
+        return observations[:length]
+    pad = np.repeat(observations[-1:], length - len(observations), axis=0)
+    return np.concatenate([observations, pad])
