@@ -2,7 +2,7 @@
 
 from marskit.representation.config import RepresentationConfig
 from marskit.representation.model import ModelConfig, ScVAE
-from marskit.representation.pretrain import pretrain, pretrain_episodes
+from marskit.representation.pretrain import pretrain, pretrain_episodes, recorded_config
 from marskit.representation.representation import Representation, load_representation
 from marskit.representation.trainer import RepresentationTrainer, set_statistics
 
@@ -15,5 +15,6 @@ __all__ = [
     "load_representation",
     "pretrain",
     "pretrain_episodes",
+    "recorded_config",
     "set_statistics",
 ]

@@ -110,6 +110,11 @@ def pretrain_episodes(
     )
 
 
+def recorded_config(run: str | Path) -> dict[str, Any]:
+    """The config values a pretraining run was started with (to resume it)."""
+    return dict(Run.open(run, STAGE).recorded()["config"])
+
+
 def _open_run(
     config: RepresentationConfig, name: str, parents: list[dict[str, Any]], resume: str | Path | None
 ) -> Run:

@@ -1,0 +1,78 @@
+"""`marskit pretrain DATASET_ID ...`: train the sc-VAE on a dataset and save a representation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import click
+import typer
+from rich.table import Table
+
+from marskit.config import config_from_dict, load_config
+from marskit.device import resolve_device
+from marskit.errors import ConfigError
+from marskit.representation import RepresentationConfig, pretrain, recorded_config
+from marskit_cli.common import config_option, console, device_option, progress_bar
+
+
+def pretrain_command(
+    dataset: str = typer.Argument(..., help="Dataset id (see `marskit datasets list`) or folder."),
+    name: str = typer.Option(..., "--name", help="Artifact name; each training makes NAME:vK+1."),
+    interval: int | None = typer.Option(None, "--interval", min=1, help="c: actions per window."),
+    latent_dim: int | None = typer.Option(None, "--latent-dim", min=1, help="Latent size d1."),
+    steps: int | None = typer.Option(None, "--steps", min=0, help="Gradient steps."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of weights, split and batches."),
+    kl_weight: float | None = typer.Option(None, "--kl-weight", min=0.0, help="KL weight."),
+    beta: float | None = typer.Option(None, "--beta", min=0.0, help="Dynamics weight beta."),
+    lr: float | None = typer.Option(None, "--lr", help="Adam learning rate."),
+    batch_size: int | None = typer.Option(None, "--batch-size", min=1, help="Windows per step."),
+    hidden: int | None = typer.Option(None, "--hidden", min=1, help="Hidden width."),
+    reduction: str | None = typer.Option(None, "--reduction", help="sum (default) or mean."),
+    patience: int | None = typer.Option(None, "--patience", min=0, help="Early stopping (0 off)."),
+    no_scale: bool = typer.Option(False, "--no-scale", help="A c-VAE: no eta condition, no zeta."),
+    no_dynamics: bool = typer.Option(False, "--no-dynamics", help="No dynamics head or loss."),
+    config_file: Path | None = config_option(),
+    device: str = device_option(),
+    resume: str | None = typer.Option(None, "--resume", help="Continue this interrupted run."),
+) -> None:
+    """Pretrain the sc-VAE (MARS stage 1) and save a representation artifact."""
+    overrides: dict[str, Any] = {
+        "interval": interval,
+        "latent_dim": latent_dim,
+        "steps": steps,
+        "seed": seed,
+        "kl_weight": kl_weight,
+        "beta": beta,
+        "lr": lr,
+        "batch_size": batch_size,
+        "hidden": hidden,
+        "reduction": reduction,
+        "patience": patience,
+        "use_scale": False if no_scale else None,
+        "use_dynamics": False if no_dynamics else None,
+    }
+    try:
+        resolve_device(device)
+        config = _config(config_file, overrides, resume)
+    except ConfigError as exc:
+        raise click.UsageError(str(exc)) from None
+    with progress_bar("pretrain") as progress:
+        artifact = pretrain(dataset, config, name=name, device=device, progress=progress, resume=resume)
+    metrics = artifact.manifest["metrics"]
+    console.print(f"representation [bold cyan]{artifact.ref}[/bold cyan] at {artifact.path}")
+    console.print(f"run {metrics.get('run_id')}")
+    table = Table("metric", "value")
+    for key, value in metrics.items():
+        if isinstance(value, float):
+            table.add_row(key, f"{value:.4g}")
+    console.print(table)
+
+
+def _config(file: Path | None, overrides: dict[str, Any], resume: str | None) -> RepresentationConfig:
+    """The config file and options, or on --resume the run's recorded config with the options."""
+    if resume is None:
+        return load_config(RepresentationConfig, file, overrides)
+    values = recorded_config(resume)
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    return config_from_dict(RepresentationConfig, values, source=f"run {resume}")
