@@ -30,9 +30,7 @@ def set_critic(critic: Critic, first: np.ndarray, last: np.ndarray, bias: np.nda
         critic.biases[2][:, 0, 0] = torch.as_tensor(bias, dtype=torch.float32)
 
 
-def read_next_obs(
-    members: int, weights: list[tuple[float, float]]
-) -> tuple[np.ndarray, np.ndarray]:
+def read_next_obs(members: int, weights: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
     """Layer 0 that copies s'_0, s'_1 into hidden units 0, 1 (obs_dim 2, act_dim 1)."""
     first = np.zeros((members, 3, 8))
     first[:, 0, 0] = first[:, 1, 1] = 1.0
