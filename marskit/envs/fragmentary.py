@@ -90,30 +90,30 @@ class FragmentaryInteraction(gym.Wrapper, gym.utils.RecordConstructorArgs):
         sequence = self._checked(action)
         k = self.schedule.sample()
         planned = self._extend(sequence, k)
-        rewards = np.zeros(k, np.float64)
-        observations = np.empty((k + 1, self.obs_dim), self._obs_dtype)
-        observations[0] = np.reshape(self._last_obs, -1)
+        # Python lists and one array conversion at the end: per-step numpy stores cost more
+        # than the list appends (the env's returned observations are its own fresh arrays).
+        observations = [self._last_obs]
+        rewards: list[float] = []
         env_step = self.env.step
-        total = 0.0
         terminated = truncated = False
         info: dict[str, Any] = {}
-        executed = 0
-        obs = self._last_obs
-        while executed < k and not (terminated or truncated):
-            obs, reward, terminated, truncated, info = env_step(planned[executed])
-            reward = float(reward)
-            total += reward
-            rewards[executed] = reward
-            executed += 1
-            observations[executed] = np.reshape(obs, -1)
-        self._last_obs = obs
+        for action in planned:
+            obs, reward, terminated, truncated, info = env_step(action)
+            observations.append(obs)
+            rewards.append(float(reward))
+            if terminated or truncated:
+                break
+        executed = len(rewards)
+        self._last_obs = observations[-1]
         info = dict(info)
         info["executed_steps"] = executed
         info["interval"] = k
-        info["step_rewards"] = rewards[:executed]
+        info["step_rewards"] = np.array(rewards, dtype=np.float64)
         info["executed_actions"] = planned[:executed]
-        info["observations"] = observations[: executed + 1]
-        return obs, total, bool(terminated), bool(truncated), info
+        info["observations"] = np.array(observations, dtype=self._obs_dtype).reshape(
+            executed + 1, self.obs_dim
+        )
+        return observations[-1], sum(rewards), bool(terminated), bool(truncated), info
 
     def _checked(self, action: Any) -> np.ndarray:
         """The sequence as float32, refused if malformed (before any physics step), then clipped."""
