@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-from marskit_cli import artifacts, finetune
+from marskit_cli import artifacts, datasets, finetune
+from marskit_cli import collect as collect_cli
 from marskit_cli import pretrain as pretrain_cli
 from marskit_cli.app import app
 
 app.add_typer(artifacts.app, name="artifacts")
+app.command("collect")(collect_cli.collect_command)
+app.add_typer(datasets.app, name="datasets")
 app.command("pretrain")(pretrain_cli.pretrain_command)
 app.command("finetune")(finetune.finetune)
 app.command("baseline")(finetune.baseline)

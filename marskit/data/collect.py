@@ -1,0 +1,206 @@
+"""`marskit collect`: step an environment with a collection policy and write a Minari dataset.
+
+With `num_envs = K` the budget is split over K processes, each with its own environment and policy.
+Worker w seeds its first reset with `seed + w` and its policy with SeedSequence(seed, spawn_key=(w,)),
+and the episodes are stored in worker order, so the same seed and K give the same dataset.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import queue
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from marskit import __version__
+from marskit.artifacts.hashing import folder_fingerprint
+from marskit.data import ids
+from marskit.data.episodes import Episode
+from marskit.data.policies import env_kwargs_for, make_policy
+from marskit.data.rollout import Budget, run_episodes
+from marskit.data.summary import DatasetSummary, summarize
+from marskit.data.writer import write_dataset
+from marskit.envs.make import describe_spaces, make_env
+from marskit.errors import ConfigError
+from marskit.runs import ProgressCallback
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """The fields of `marskit collect` (and of a recipe or --config TOML file)."""
+
+    env_id: str  # gymnasium id, e.g. Hopper-v5 or PointMaze_Medium-v3
+    dataset_id: str  # Minari id namespace/name-vN; never overwritten
+    policy: str = "random"  # random | colored:BETA | waypoint | a policy artifact ref
+    steps: int | None = None  # collect this many steps ...
+    episodes: int | None = None  # ... or this many episodes (exactly one of the two)
+    seed: int = 0  # seeds the environments and the policies
+    num_envs: int = 1  # worker processes
+    description: str | None = None  # stored in the dataset's metadata
+
+    def __post_init__(self) -> None:
+        if (self.steps is None) == (self.episodes is None):
+            raise ConfigError("give exactly one of steps and episodes")
+        if (self.steps or self.episodes or 0) < 1:
+            raise ConfigError("steps/episodes must be at least 1")
+        if self.num_envs < 1:
+            raise ConfigError(f"num_envs must be at least 1, got {self.num_envs}")
+
+
+def split_budget(budget: Budget, workers: int) -> list[Budget]:
+    """Share steps or episodes over workers as evenly as possible (the first ones take the rest)."""
+    total = budget.steps if budget.steps is not None else budget.episodes
+    assert total is not None
+    shares = [total // workers + (w < total % workers) for w in range(workers)]
+    if budget.steps is not None:
+        return [Budget(steps=s) for s in shares]
+    return [Budget(episodes=s) for s in shares]
+
+
+def collect_worker(
+    env_id: str, policy: str, budget: Budget, seed: int, worker: int, reports: Any = None
+) -> list[Episode]:
+    """Worker w's episodes; `reports` (a queue, or a callable in-process) receives its progress."""
+    env = make_env(env_id, **env_kwargs_for(policy))
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(worker,)))
+    agent = make_policy(policy, env, rng)
+    if reports is None:
+        report = None
+    elif callable(reports):
+        report = reports
+    else:
+
+        def report(steps: int, episodes: int) -> None:
+            reports.put((worker, steps, episodes))
+
+    try:
+        return run_episodes(env, agent, budget, seed + worker, report)
+    finally:
+        env.close()
+
+
+_worker_queue: Any = None
+
+
+def _init_pool(reports: Any) -> None:
+    global _worker_queue
+    _worker_queue = reports
+
+
+def _pool_worker(env_id: str, policy: str, budget: Budget, seed: int, worker: int) -> list[Episode]:
+    return collect_worker(env_id, policy, budget, seed, worker, _worker_queue)
+
+
+class _Progress:
+    """Turns per-worker (steps, episodes) reports into throttled `progress(done, total, metrics)`."""
+
+    def __init__(self, callback: ProgressCallback | None, budget: Budget, workers: int) -> None:
+        self.callback = callback
+        self.total = budget.steps if budget.steps is not None else budget.episodes
+        self.by_steps = budget.steps is not None
+        self.steps = [0] * workers
+        self.episodes = [0] * workers
+        self.start = self.last = time.perf_counter()
+
+    def __call__(self, worker: int, steps: int, episodes: int, force: bool = False) -> None:
+        self.steps[worker], self.episodes[worker] = steps, episodes
+        now = time.perf_counter()
+        if self.callback is None or (now - self.last < 0.2 and not force):
+            return
+        self.last = now
+        steps_done, episodes_done = sum(self.steps), sum(self.episodes)
+        rate = steps_done / max(now - self.start, 1e-9)
+        done = steps_done if self.by_steps else episodes_done
+        self.callback(done, int(self.total or 0), {"episodes": episodes_done, "steps/s": rate})
+
+
+def _run_parallel(config: CollectConfig, shares: list[Budget], progress: _Progress) -> list[list[Episode]]:
+    context = multiprocessing.get_context(
+        "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    )
+    reports = context.Queue()
+    with ProcessPoolExecutor(
+        len(shares), mp_context=context, initializer=_init_pool, initargs=(reports,)
+    ) as pool:
+        futures = [
+            pool.submit(_pool_worker, config.env_id, config.policy, share, config.seed, w)
+            for w, share in enumerate(shares)
+        ]
+        while not all(f.done() for f in futures):
+            try:
+                progress(*reports.get(timeout=0.1))
+            except queue.Empty:
+                continue
+        return [f.result() for f in futures]  # re-raises a worker's error here
+
+
+def collect(
+    env_id: str,
+    policy: str,
+    *,
+    steps: int | None,
+    episodes: int | None,
+    seed: int,
+    dataset_id: str,
+    num_envs: int = 1,
+    description: str | None = None,
+    progress: ProgressCallback | None = None,
+) -> DatasetSummary:
+    """Collect `steps` steps or `episodes` episodes into the new Minari dataset `dataset_id`."""
+    config = CollectConfig(env_id, dataset_id, policy, steps, episodes, seed, num_envs, description)
+    return collect_from_config(config, progress)
+
+
+def collect_from_config(config: CollectConfig, progress: ProgressCallback | None = None) -> DatasetSummary:
+    ids.require_free(config.dataset_id)  # fail before spending minutes collecting
+    env = make_env(config.env_id, **env_kwargs_for(config.policy))
+    make_policy(config.policy, env, np.random.default_rng(0))  # a bad policy fails here, not in a worker
+    budget = Budget(config.steps, config.episodes)
+    shares = split_budget(budget, config.num_envs)
+    tracker = _Progress(progress, budget, config.num_envs)
+    started = time.perf_counter()
+    if config.num_envs == 1:
+        per_worker = [
+            collect_worker(
+                config.env_id, config.policy, shares[0], config.seed, 0, lambda s, e: tracker(0, s, e)
+            )
+        ]
+    else:
+        per_worker = _run_parallel(config, shares, tracker)
+    elapsed = time.perf_counter() - started
+    episodes = [episode for worker in per_worker for episode in worker]
+    # Minari keeps a per-episode seed: the seeded first reset of each worker.
+    seeds = [
+        config.seed + w if i == 0 else None for w, worker in enumerate(per_worker) for i in range(len(worker))
+    ]
+    tracker(0, tracker.steps[0], tracker.episodes[0], force=True)
+    log.info("collected %d steps in %.1f s", sum(len(e) for e in episodes), elapsed)
+    description = config.description or (
+        f"{config.env_id}, {config.policy} policy, seed {config.seed}, collected by marskit collect"
+    )
+    folder = write_dataset(
+        config.dataset_id,
+        episodes,
+        env=env,
+        observation_space=env.observation_space,  # flat even for goal-Dict envs
+        action_space=env.action_space,
+        algorithm_name=config.policy,
+        description=description,
+        seeds=seeds,
+        extra_metadata={
+            "seed": config.seed,
+            "num_envs": config.num_envs,
+            "collected_by": f"marskit {__version__}",
+        },
+    )
+    env.close()
+    return summarize(
+        config.dataset_id, episodes, describe_spaces(env, config.env_id), folder_fingerprint(folder)
+    )

@@ -1,0 +1,149 @@
+"""Collection policies: random, colored noise, the D4RL PointMaze waypoint controller, and artifacts.
+
+Every policy draws its randomness from the np.random.Generator it is given, so a seed fixes the data.
+A policy is asked for one action per step; the noise policies generate a whole episode's block at
+reset so that a step costs an index, not a sampling call.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, Protocol
+
+import colorednoise
+import gymnasium as gym
+import numpy as np
+
+from marskit.errors import DatasetError
+
+REF_HELP = "(REF: a policy artifact made by marskit finetune)"
+_DEFAULT_BLOCK = 1000
+
+
+class CollectionPolicy(Protocol):
+    def reset(self, observation: np.ndarray) -> None:
+        """Start a new episode from `observation`."""
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """The float32 action, inside the bounds, to execute now."""
+
+
+class _BlockPolicy:
+    """Plays a pre-generated block of actions; a new block per episode (and when one runs out)."""
+
+    def __init__(self, space: gym.spaces.Box, rng: np.random.Generator, block: int) -> None:
+        self.low = space.low.astype(np.float32)
+        self.high = space.high.astype(np.float32)
+        self.rng = rng
+        self.block = block
+        self._actions = np.empty((0, space.shape[0]), dtype=np.float32)
+        self._t = 0
+
+    def _generate(self, n: int) -> np.ndarray:
+        raise NotImplementedError
+
+    def reset(self, observation: np.ndarray) -> None:
+        self._actions = np.clip(self._generate(self.block).astype(np.float32), self.low, self.high)
+        self._t = 0
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        if self._t == len(self._actions):
+            self.reset(observation)
+        action = self._actions[self._t]
+        self._t += 1
+        return action
+
+
+class RandomPolicy(_BlockPolicy):
+    """Uniform in the action box."""
+
+    def _generate(self, n: int) -> np.ndarray:
+        return self.rng.uniform(self.low, self.high, size=(n, len(self.low)))
+
+
+class ColoredNoisePolicy(_BlockPolicy):
+    """Gaussian noise with a 1/f^beta spectrum per action dimension (0 white, 1 pink, 2 red).
+
+    Unit variance in the normalised box (std = half the action range), clipped to the bounds.
+    """
+
+    def __init__(self, space: gym.spaces.Box, rng: np.random.Generator, block: int, beta: float):
+        super().__init__(space, rng, block)
+        self.beta = beta
+
+    def _generate(self, n: int) -> np.ndarray:
+        noise = colorednoise.powerlaw_psd_gaussian(self.beta, (len(self.low), n), random_state=self.rng).T
+        centre = (self.high + self.low) / 2
+        half = (self.high - self.low) / 2
+        return centre + half * noise
+
+
+class SequencePolicy:
+    """Plays each (c, act_dim) sequence of a sequence model open-loop, re-planning when it is used up.
+
+    `model` is anything with `.act(obs) -> (c, act_dim)`: a marskit policy artifact, or a stand-in.
+    """
+
+    def __init__(self, model: Any, space: gym.spaces.Box) -> None:
+        self.model = model
+        self.low = space.low.astype(np.float32)
+        self.high = space.high.astype(np.float32)
+        self._queue: deque[np.ndarray] = deque()
+
+    def reset(self, observation: np.ndarray) -> None:
+        self._queue.clear()
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        if not self._queue:
+            sequence = np.asarray(self.model.act(observation), dtype=np.float32)
+            if sequence.ndim != 2 or sequence.shape[1] != len(self.low) or len(sequence) == 0:
+                raise DatasetError(
+                    f"the policy returned actions of shape {sequence.shape}; expected (c, {len(self.low)})"
+                )
+            self._queue.extend(np.clip(sequence, self.low, self.high))
+        return self._queue.popleft()
+
+
+def load_sequence_policy(ref: str, space: gym.spaces.Box) -> SequencePolicy:
+    """A policy artifact by ref (name, name:vK or folder), played open-loop."""
+    try:
+        from marskit.policy import load_policy
+    except ImportError:
+        raise DatasetError(
+            f"policy {ref!r} is not random, colored:BETA or waypoint, and policy artifacts cannot "
+            "be loaded in this marskit version (marskit.policy is missing)"
+        ) from None
+    return SequencePolicy(load_policy(ref), space)
+
+
+def episode_block(env: gym.Env) -> int:
+    """The length of one pre-generated block: the episode limit when the env has one."""
+    limit = env.spec.max_episode_steps if env.spec is not None else None
+    return int(limit) if limit else _DEFAULT_BLOCK
+
+
+def parse_beta(spec: str) -> float:
+    try:
+        return float(spec.split(":", 1)[1])
+    except ValueError:
+        raise DatasetError(f"policy {spec!r}: use colored:BETA with a number, e.g. colored:1") from None
+
+
+def env_kwargs_for(policy: str) -> dict[str, Any]:
+    """The env options a policy collects with: the waypoint data is one continuing task, as in D4RL."""
+    return {"continuing_task": True, "reset_target": True} if policy == "waypoint" else {}
+
+
+def make_policy(spec: str, env: gym.Env, rng: np.random.Generator) -> CollectionPolicy:
+    """The collection policy named by `spec` (random, colored:BETA, waypoint or a policy ref)."""
+    space = env.action_space
+    assert isinstance(space, gym.spaces.Box)
+    if spec == "random":
+        return RandomPolicy(space, rng, episode_block(env))
+    if spec.startswith("colored:"):
+        return ColoredNoisePolicy(space, rng, episode_block(env), parse_beta(spec))
+    if spec == "waypoint":
+        from marskit.data.waypoint import WaypointPolicy
+
+        return WaypointPolicy(env, rng)
+    return load_sequence_policy(spec, space)
