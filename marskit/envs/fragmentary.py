@@ -29,7 +29,8 @@ class FragmentaryInteraction(gym.Wrapper, gym.utils.RecordConstructorArgs):
     `observations` (s_t..s_{t+executed_steps}).
 
     `schedule` may be a spec string ("uniform:10"); the spec is what `env.spec` records, so that
-    gymnasium can rebuild the wrapper and serialise its spec.
+    gymnasium can rebuild the wrapper and serialise its spec. The wrapper re-seeds the schedule on
+    `reset(seed=...)`: give each env its own schedule object.
     """
 
     def __init__(
@@ -55,7 +56,7 @@ class FragmentaryInteraction(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if exhausted not in ("hold", "zero"):
             raise ConfigError(f"exhausted must be 'hold' or 'zero', got {exhausted!r}")
         length = schedule.c_max if sequence_length is None else sequence_length
-        if isinstance(length, bool) or int(length) != length or length < 1:
+        if isinstance(length, bool) or not isinstance(length, int | np.integer) or length < 1:
             raise ConfigError(f"sequence_length must be an integer >= 1, got {sequence_length!r}")
         self.schedule = schedule
         self.sequence_length = int(length)

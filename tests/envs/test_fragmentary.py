@@ -215,5 +215,7 @@ def test_refusals_at_construction():
         FragmentaryInteraction(Integrator(), Constant(2), exhausted="repeat")
     with pytest.raises(ConfigError, match="sequence_length"):
         FragmentaryInteraction(Integrator(), Constant(2), sequence_length=0)
+    with pytest.raises(ConfigError, match="sequence_length"):
+        FragmentaryInteraction(Integrator(), Constant(2), sequence_length=2.5)
     with pytest.raises(ConfigError, match="accepted forms"):
         make_fragmentary("Hopper-v5", "constant")
