@@ -174,7 +174,7 @@ def train_loop(
                     config.steps,
                     {"val_loss": result["loss"], "val_rel_error": result["relative_error"]},
                 )
-        if step % config.checkpoint_interval == 0 or tracker["stopped"]:
+        if step % config.checkpoint_interval == 0 or tracker["stopped"] or step == config.steps:
             save_state(run.checkpoint, {"trainer": trainer.state(), "tracker": tracker})
     final = trainer.evaluate(val if val is not None else train)
     prefix = "validation" if val is not None else "train"
