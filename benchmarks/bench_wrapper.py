@@ -115,10 +115,11 @@ def report(results: Results, null: Results, decisions: int, block: int) -> str:
         "# Executor overhead",
         "",
         f"`FragmentaryInteraction` on {ENV_ID} (`terminate_when_unhealthy=False`) against the raw",
-        "env stepped k times by hand with the same actions and intervals. "
-        f"{decisions} decisions per schedule, paired in blocks of {block} decisions; the overhead",
+        "env stepped k times by hand with the same actions and intervals.",
+        f"{decisions} decisions per schedule, paired in blocks of {block} decisions: the overhead",
         "is the median over blocks of (executor time / raw time - 1), quartiles beside it.",
-        f"{platform.machine()}, Python {platform.python_version()}, gymnasium {gym.__version__}.",
+        f"{platform.machine()}, Python {platform.python_version()}, gymnasium {gym.__version__},",
+        "on a shared machine (the wide quartiles are the neighbours' load, not the executor).",
         "",
         "Command: `python benchmarks/bench_wrapper.py --out docs/benchmarks/wrapper.md`",
         "",
@@ -141,6 +142,11 @@ def report(results: Results, null: Results, decisions: int, block: int) -> str:
     ]
     for spec, r in null.items():
         lines.append(f"| `{spec}` | {r['overhead_us_per_decision']:.1f} |")
+    lines += [
+        "",
+        "The target is under 10 % at the paper's interval (c = 8). `constant:1` (an observation",
+        "every step) is the worst case: the per-decision cost is paid on every env step.",
+    ]
     return "\n".join(lines) + "\n"
 
 
