@@ -122,9 +122,10 @@ class _Progress:
 
 
 def _run_parallel(config: CollectConfig, shares: list[Budget], progress: _Progress) -> list[list[Episode]]:
-    context = multiprocessing.get_context(
-        "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
-    )
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    context = multiprocessing.get_context(method)
+    if method == "forkserver":  # import mujoco and marskit once, then fork each worker from there
+        context.set_forkserver_preload([__name__])
     reports = context.Queue()
     with ProcessPoolExecutor(
         len(shares), mp_context=context, initializer=_init_pool, initargs=(reports,)
