@@ -9,8 +9,7 @@ import click
 import typer
 
 from marskit.config import config_from_dict, read_toml
-from marskit.data.collect import CollectConfig, collect_from_config
-from marskit.data.ids import require_free
+from marskit.data.collect import CollectConfig, check_collect, collect_from_config
 from marskit.data.policies import REF_HELP
 from marskit.errors import ConfigError
 from marskit_cli.common import config_option, console, progress_bar
@@ -45,7 +44,7 @@ def collect_command(
         "description": description,
     }
     config = build_config(recipe, config_file, options)
-    require_free(config.dataset_id)
+    check_collect(config).close()  # a taken id or a bad policy fails before the progress bar
     budget = f"{config.steps} steps" if config.steps else f"{config.episodes} episodes"
     console.print(f"collecting {budget} of {config.env_id} with {config.policy} -> {config.dataset_id}")
     unit = "steps" if config.steps else "episodes"

@@ -15,6 +15,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from marskit import __version__
@@ -159,10 +160,17 @@ def collect(
     return collect_from_config(config, progress)
 
 
-def collect_from_config(config: CollectConfig, progress: ProgressCallback | None = None) -> DatasetSummary:
-    ids.require_free(config.dataset_id)  # fail before spending minutes collecting
+def check_collect(config: CollectConfig) -> gym.Env:
+    """Fail fast on a taken id, an unknown env or a bad policy; returns the env, ready to describe."""
+    ids.require_free(config.dataset_id)
     env = make_env(config.env_id, **env_kwargs_for(config.policy))
-    make_policy(config.policy, env, np.random.default_rng(0))  # a bad policy fails here, not in a worker
+    make_policy(config.policy, env, np.random.default_rng(0))
+    return env
+
+
+def collect_from_config(config: CollectConfig, progress: ProgressCallback | None = None) -> DatasetSummary:
+    """Collect as `config` says (the CLI's entry point: recipe and config files give the same type)."""
+    env = check_collect(config)  # before spending minutes collecting
     budget = Budget(config.steps, config.episodes)
     shares = split_budget(budget, config.num_envs)
     tracker = _Progress(progress, budget, config.num_envs)
