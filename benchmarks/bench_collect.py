@@ -1,0 +1,111 @@
+"""Collection speed: `marskit collect` against stepping the raw env by hand, on Hopper-v5.
+
+    python benchmarks/bench_collect.py --out docs/benchmarks/collect.md
+
+1. Loop overhead: the collection loop (random policy, preallocated episode arrays) against a bare
+   `env.step` loop playing pre-drawn actions, both resetting at every episode end. On a shared
+   machine the two alternate in short blocks and the report takes the median paired ratio.
+2. End to end: `collect(...)` with 1 and 2 processes, including the Minari write and summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from marskit.data.collect import collect
+from marskit.data.policies import make_policy
+from marskit.data.rollout import Budget, run_episodes
+from marskit.envs.make import make_env
+
+ENV_ID = "Hopper-v5"
+
+
+def time_raw(env, actions: np.ndarray) -> float:
+    start = time.perf_counter()
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    return time.perf_counter() - start
+
+
+def time_loop(env, steps: int, seed: int) -> float:
+    policy = make_policy("random", env, np.random.default_rng(seed))
+    start = time.perf_counter()
+    run_episodes(env, policy, Budget(steps=steps), env_seed=seed)
+    return time.perf_counter() - start
+
+
+def loop_overhead(blocks: int, block_steps: int) -> dict[str, float]:
+    env = make_env(ENV_ID)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    ratios, raw_rates, loop_rates = [], [], []
+    for block in range(blocks):
+        actions = rng.uniform(-1, 1, (block_steps, 3)).astype(np.float32)
+        pair = [
+            ("raw", lambda a=actions: time_raw(env, a)),
+            ("loop", lambda b=block: time_loop(env, block_steps, b)),
+        ]
+        if block % 2:
+            pair.reverse()
+        times = {name: run() for name, run in pair}
+        raw_rates.append(block_steps / times["raw"])
+        loop_rates.append(block_steps / times["loop"])
+        ratios.append(times["raw"] / times["loop"])
+    return {
+        "raw": statistics.median(raw_rates),
+        "loop": statistics.median(loop_rates),
+        "ratio": statistics.median(ratios),
+    }
+
+
+def end_to_end(steps: int, num_envs: int, tag: str) -> float:
+    start = time.perf_counter()
+    collect(
+        ENV_ID, "random", steps=steps, episodes=None, seed=0, dataset_id=f"bench/{tag}-v0", num_envs=num_envs
+    )
+    return steps / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--blocks", type=int, default=20)
+    parser.add_argument("--block-steps", type=int, default=5000)
+    parser.add_argument("--steps", type=int, default=50_000, help="steps of the end-to-end runs")
+    parser.add_argument("--out", type=Path)
+    args = parser.parse_args()
+    os.environ["MINARI_DATASETS_PATH"] = tempfile.mkdtemp(prefix="bench-collect-")
+    overhead = loop_overhead(args.blocks, args.block_steps)
+    one = end_to_end(args.steps, 1, "one")
+    two = end_to_end(args.steps, 2, "two")
+    lines = [
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+        f"Python {platform.python_version()}",
+        "",
+        "| measurement | steps/s |",
+        "| --- | --- |",
+        f"| raw `env.step` loop ({args.blocks} blocks of {args.block_steps}) | {overhead['raw']:,.0f} |",
+        f"| collection loop, random policy (same blocks) | {overhead['loop']:,.0f} |",
+        f"| collection loop / raw (median paired ratio) | {overhead['ratio']:.0%} |",
+        f"| `collect` end to end, 1 process, {args.steps:,} steps | {one:,.0f} |",
+        f"| `collect` end to end, 2 processes, {args.steps:,} steps | {two:,.0f} ({two / one:.2f}x) |",
+    ]
+    print("\n".join(lines))
+    if args.out:
+        text = args.out.read_text() if args.out.exists() else ""
+        marker = "<!-- results -->"
+        head = text.split(marker)[0] if marker in text else text
+        args.out.write_text(head + marker + "\n" + "\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
