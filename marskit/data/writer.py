@@ -19,6 +19,7 @@ from typing import Any
 import gymnasium as gym
 import h5py
 import minari
+import numpy as np
 from minari.namespace import create_namespace, list_local_namespaces
 
 from marskit.atomic import staging_dir
@@ -27,6 +28,7 @@ from marskit.data.episodes import Episode
 from marskit.errors import DatasetError
 
 log = logging.getLogger(__name__)
+_FIELDS = ("observations", "actions", "rewards", "terminations", "truncations")
 
 
 @contextlib.contextmanager
@@ -49,8 +51,12 @@ def _write_episodes(file: Path, episodes: Sequence[Episode], seeds: Sequence[int
     Minari's writer makes every array chunked and resizable so that it can be appended to; for the
     ~20-step episodes of random Hopper that costs ~4 ms and ~16 KB per episode, more than the
     collection itself. Datasets here are immutable, so contiguous arrays lose nothing: the file is
-    4x smaller, written 4x faster, and Minari reads both layouts the same way.
+    4x smaller, written 4x faster, and Minari reads both layouts the same way. The arrays go
+    through h5py's low-level calls, which skip a third of the per-array Python overhead.
     """
+    types: dict[np.dtype, h5py.h5t.TypeID] = {}
+    creation = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+    creation.set_obj_track_times(False)  # no timestamps: the same data gives the same bytes
     with h5py.File(file, "a", track_order=True) as handle:
         for index, (episode, seed) in enumerate(zip(episodes, seeds, strict=True)):
             group = handle.create_group(f"episode_{index}", track_order=True)
@@ -58,8 +64,13 @@ def _write_episodes(file: Path, episodes: Sequence[Episode], seeds: Sequence[int
             if seed is not None:
                 group.attrs["seed"] = seed
             group.attrs["total_steps"] = len(episode)
-            for name in ("observations", "actions", "rewards", "terminations", "truncations"):
-                group.create_dataset(name, data=getattr(episode, name))
+            for name in _FIELDS:
+                array = np.ascontiguousarray(getattr(episode, name))
+                if array.dtype not in types:
+                    types[array.dtype] = h5py.h5t.py_create(array.dtype, logical=True)
+                space = h5py.h5s.create_simple(array.shape)
+                dataset = h5py.h5d.create(group.id, name.encode(), types[array.dtype], space, dcpl=creation)
+                dataset.write(h5py.h5s.ALL, h5py.h5s.ALL, array)
 
 
 def write_dataset(
