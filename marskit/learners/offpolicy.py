@@ -42,6 +42,8 @@ def obs_tensor(obs: np.ndarray, obs_dim: int, device: torch.device) -> torch.Ten
         raise CompatibilityError(
             f"observation of shape {array.shape} given; this learner takes ({obs_dim},) or (batch, {obs_dim})"
         )
+    if not array.flags.writeable:  # torch.from_numpy warns on read-only arrays
+        array = array.copy()
     return torch.from_numpy(array).to(device)
 
 

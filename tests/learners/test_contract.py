@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -126,6 +127,14 @@ def test_actions_are_bounded_with_the_right_shapes(spec: Spec) -> None:
 def test_wrong_observation_shape_is_refused(spec: Spec) -> None:
     with pytest.raises(CompatibilityError, match="observation of shape"):
         spec.make(0).act(np.zeros(OBS_DIM + 1, dtype=np.float32))
+
+
+def test_read_only_observations_are_taken_without_warnings(spec: Spec) -> None:
+    obs = OBS.copy()
+    obs.flags.writeable = False  # as some environments and replay views hand them out
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        spec.make(0).act(obs, explore=True)
 
 
 def test_same_seed_gives_identical_learners(spec: Spec) -> None:
