@@ -5,7 +5,8 @@
 1. Loop overhead: the collection loop (random policy, preallocated episode arrays) against a bare
    `env.step` loop playing pre-drawn actions, both resetting at every episode end. On a shared
    machine the two alternate in short blocks and the report takes the median paired ratio.
-2. End to end: `collect(...)` with 1 and 2 processes, including the Minari write and summary.
+2. End to end: `collect(...)` with 1 and 2 processes, including process start, the Minari write
+   and the summary, each repeat paired with a raw loop of the same number of steps.
 """
 
 from __future__ import annotations
@@ -68,36 +69,59 @@ def loop_overhead(blocks: int, block_steps: int) -> dict[str, float]:
     }
 
 
-def end_to_end(steps: int, num_envs: int, tag: str) -> float:
+def end_to_end(steps: int, repeats: int) -> dict[str, float]:
+    """`collect` with 1 and 2 processes, each repeat paired with a raw loop of the same steps."""
+    env = make_env(ENV_ID)
+    env.reset(seed=0)
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, 3)).astype(np.float32)
+    rates: dict[str, list[float]] = {"raw": [], "one": [], "two": []}
+    for repeat in range(repeats):
+        runs = {
+            "raw": lambda: time_raw(env, actions),
+            "one": lambda r=repeat: time_collect(steps, 1, f"one-{r}"),
+            "two": lambda r=repeat: time_collect(steps, 2, f"two-{r}"),
+        }
+        order = list(runs)[repeat % 3 :] + list(runs)[: repeat % 3]
+        for name in order:
+            rates[name].append(steps / runs[name]())
+    result = {name: statistics.median(values) for name, values in rates.items()}
+    result["one/raw"] = statistics.median(o / r for o, r in zip(rates["one"], rates["raw"], strict=True))
+    result["two/one"] = statistics.median(t / o for t, o in zip(rates["two"], rates["one"], strict=True))
+    return result
+
+
+def time_collect(steps: int, num_envs: int, tag: str) -> float:
     start = time.perf_counter()
     collect(
         ENV_ID, "random", steps=steps, episodes=None, seed=0, dataset_id=f"bench/{tag}-v0", num_envs=num_envs
     )
-    return steps / (time.perf_counter() - start)
+    return time.perf_counter() - start
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--blocks", type=int, default=20)
     parser.add_argument("--block-steps", type=int, default=5000)
-    parser.add_argument("--steps", type=int, default=50_000, help="steps of the end-to-end runs")
+    parser.add_argument("--steps", type=int, default=30_000, help="steps of the end-to-end runs")
+    parser.add_argument("--repeats", type=int, default=3, help="end-to-end repeats (median)")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
     os.environ["MINARI_DATASETS_PATH"] = tempfile.mkdtemp(prefix="bench-collect-")
+    load = os.getloadavg()[0]
     overhead = loop_overhead(args.blocks, args.block_steps)
-    one = end_to_end(args.steps, 1, "one")
-    two = end_to_end(args.steps, 2, "two")
+    e2e = end_to_end(args.steps, args.repeats)
     lines = [
-        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-        f"Python {platform.python_version()}",
+        f"machine: {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
+        f"load average before the run {load:.1f}",
         "",
         "| measurement | steps/s |",
         "| --- | --- |",
         f"| raw `env.step` loop ({args.blocks} blocks of {args.block_steps}) | {overhead['raw']:,.0f} |",
         f"| collection loop, random policy (same blocks) | {overhead['loop']:,.0f} |",
         f"| collection loop / raw (median paired ratio) | {overhead['ratio']:.0%} |",
-        f"| `collect` end to end, 1 process, {args.steps:,} steps | {one:,.0f} |",
-        f"| `collect` end to end, 2 processes, {args.steps:,} steps | {two:,.0f} ({two / one:.2f}x) |",
+        f"| raw `env.step` loop, {args.steps:,} steps (paired with the next rows) | {e2e['raw']:,.0f} |",
+        f"| `collect` end to end, 1 process | {e2e['one']:,.0f} ({e2e['one/raw']:.0%} of raw) |",
+        f"| `collect` end to end, 2 processes | {e2e['two']:,.0f} ({e2e['two/one']:.2f}x 1 process) |",
     ]
     print("\n".join(lines))
     if args.out:

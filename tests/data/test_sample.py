@@ -7,6 +7,7 @@ import numpy as np
 
 from marskit.data import SAMPLE_PATH, install_sample, open_dataset
 from marskit.data.ids import dataset_folder
+from tests.data.helpers import hopper
 
 GOLDEN_FINGERPRINT = "5b42f36408b5afdb8e562b6aa141dbd0d118a92e57a055cc1029e8b6e24078dc"
 
@@ -34,8 +35,6 @@ def test_install_sample_is_idempotent_and_minari_sees_it() -> None:
 
 
 def test_the_readme_command_reproduces_the_sample() -> None:
-    from tests.data.helpers import hopper
-
     hopper("marskit/hopper-sample-v0", steps=4000, seed=0)
     again, committed = open_dataset("marskit/hopper-sample-v0"), open_dataset(SAMPLE_PATH)
     assert len(again.episodes) == len(committed.episodes)
