@@ -40,7 +40,7 @@ class DDPG(OffPolicyLearner):
     critic_members = 1
 
     def __init__(
-        self, obs_dim: int, act_dim: int, config: DDPGConfig, device: torch.device, seed: int
+        self, obs_dim: int, act_dim: int, config: DDPGConfig, device: torch.device | str, seed: int
     ) -> None:
         super().__init__(obs_dim, act_dim, config, device, seed)
         self.config: DDPGConfig = config

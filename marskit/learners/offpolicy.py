@@ -63,7 +63,10 @@ class OffPolicyLearner:
 
     critic_members: ClassVar[int] = 1
 
-    def __init__(self, obs_dim: int, act_dim: int, config: Any, device: torch.device, seed: int) -> None:
+    def __init__(
+        self, obs_dim: int, act_dim: int, config: Any, device: torch.device | str, seed: int
+    ) -> None:
+        device = torch.device(device)  # a string such as 'cpu' is fine too
         self.obs_dim, self.act_dim, self.config, self.device = obs_dim, act_dim, config, device
         init_seed, noise_seed, explore_seed = np.random.SeedSequence(seed).generate_state(3)
         gen = torch.Generator().manual_seed(int(init_seed))

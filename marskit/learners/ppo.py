@@ -70,8 +70,9 @@ class PPO:
     """On-policy learner: collect `n_steps` with `sample`, then `update(rollout, last_value)`."""
 
     def __init__(
-        self, obs_dim: int, act_dim: int, config: PPOConfig, device: torch.device, seed: int
+        self, obs_dim: int, act_dim: int, config: PPOConfig, device: torch.device | str, seed: int
     ) -> None:
+        device = torch.device(device)  # a string such as 'cpu' is fine too
         self.obs_dim, self.act_dim, self.config, self.device = obs_dim, act_dim, config, device
         init_seed, sample_seed, shuffle_seed = np.random.SeedSequence(seed).generate_state(3)
         gen = torch.Generator().manual_seed(int(init_seed))

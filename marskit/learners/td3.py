@@ -45,7 +45,7 @@ class TD3(OffPolicyLearner):
     critic_members = 2
 
     def __init__(
-        self, obs_dim: int, act_dim: int, config: TD3Config, device: torch.device, seed: int
+        self, obs_dim: int, act_dim: int, config: TD3Config, device: torch.device | str, seed: int
     ) -> None:
         super().__init__(obs_dim, act_dim, config, device, seed)
         self.config: TD3Config = config
