@@ -108,6 +108,8 @@ def main() -> None:
     args = parser.parse_args()
     os.environ["MINARI_DATASETS_PATH"] = tempfile.mkdtemp(prefix="bench-collect-")
     load = os.getloadavg()[0]
+    # first, before any pool exists: what a fresh `marskit collect --num-envs 2` pays to start
+    fixed = time_collect(200, 2, "fixed-two") - time_collect(200, 1, "fixed-one")
     overhead = loop_overhead(args.blocks, args.block_steps)
     e2e = end_to_end(args.steps, args.repeats)
     lines = [
@@ -122,6 +124,8 @@ def main() -> None:
         f"| raw `env.step` loop, {args.steps:,} steps (paired with the next rows) | {e2e['raw']:,.0f} |",
         f"| `collect` end to end, 1 process | {e2e['one']:,.0f} ({e2e['one/raw']:.0%} of raw) |",
         f"| `collect` end to end, 2 processes | {e2e['two']:,.0f} ({e2e['two/one']:.2f}x 1 process) |",
+        "",
+        f"Fixed start-up cost of a fresh 2-process collection (forkserver, imports, envs): {fixed:.2f} s.",
     ]
     print("\n".join(lines))
     if args.out:
