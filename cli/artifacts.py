@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from typing import Any
 
 import typer
 from rich.table import Table
@@ -10,6 +11,7 @@ from rich.table import Table
 from marskit.artifacts import ArtifactStore
 from marskit_cli.common import console
 
+REF_HELP = "NAME, NAME:latest, NAME:vK or an artifact folder."
 app = typer.Typer(
     help="List, inspect and trace the versioned artifacts under MARSKIT_HOME.", no_args_is_help=True
 )
@@ -36,7 +38,7 @@ def list_artifacts() -> None:
 
 
 @app.command("show")
-def show(ref: str = typer.Argument(..., help="NAME, NAME:latest, NAME:vK or an artifact folder.")) -> None:
+def show(ref: str = typer.Argument(..., help=REF_HELP)) -> None:
     """The verified manifest of one artifact, as JSON."""
     artifact = ArtifactStore().load(ref)
     console.print(f"[bold]{artifact.ref}[/bold] ({artifact.kind}) at {artifact.path}")
@@ -44,9 +46,13 @@ def show(ref: str = typer.Argument(..., help="NAME, NAME:latest, NAME:vK or an a
 
 
 @app.command("lineage")
-def lineage(ref: str = typer.Argument(..., help="NAME, NAME:latest, NAME:vK or an artifact folder.")) -> None:
+def lineage(ref: str = typer.Argument(..., help=REF_HELP)) -> None:
     """Walk the parents from an artifact down to the dataset it was trained on."""
-    for depth, entry in enumerate(ArtifactStore().lineage(ref)):
+    print_lineage(ArtifactStore().lineage(ref))
+
+
+def print_lineage(chain: list[dict[str, Any]]) -> None:
+    for depth, entry in enumerate(chain):
         arrow = "  " * depth + ("└─ " if depth else "")
         if entry["type"] == "artifact":
             status = f"  [{entry['status']}]" if "status" in entry else ""

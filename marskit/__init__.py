@@ -3,6 +3,20 @@
 __version__ = "0.1.0"
 
 from marskit.artifacts import Artifact, ArtifactStore
+from marskit.data.collect import collect
+from marskit.data.store import open_dataset
+from marskit.envs import (
+    AdvanceDecisionEnv,
+    BernoulliLoss,
+    Constant,
+    FragmentaryInteraction,
+    FrameskipEnv,
+    LatentActionEnv,
+    Trace,
+    UniformRandom,
+    make_env,
+    parse_schedule,
+)
 from marskit.errors import (
     ArtifactError,
     CompatibilityError,
@@ -11,15 +25,46 @@ from marskit.errors import (
     MarskitError,
     RunError,
 )
+from marskit.evaluation import EvaluationResult, evaluate
+from marskit.finetune import FinetuneConfig, finetune
+from marskit.policy import Policy, load_policy
+from marskit.representation import (
+    Representation,
+    RepresentationConfig,
+    load_representation,
+    pretrain,
+)
 
 __all__ = [
+    "AdvanceDecisionEnv",
     "Artifact",
     "ArtifactError",
     "ArtifactStore",
+    "BernoulliLoss",
     "CompatibilityError",
     "ConfigError",
+    "Constant",
     "DatasetError",
+    "EvaluationResult",
+    "FinetuneConfig",
+    "FragmentaryInteraction",
+    "FrameskipEnv",
+    "LatentActionEnv",
     "MarskitError",
+    "Policy",
+    "Representation",
+    "RepresentationConfig",
     "RunError",
+    "Trace",
+    "UniformRandom",
     "__version__",
+    "collect",
+    "evaluate",
+    "finetune",
+    "load_policy",
+    "load_representation",
+    "make_env",
+    "open_dataset",
+    "parse_schedule",
+    "pretrain",
 ]

@@ -52,7 +52,8 @@ class OnlineRepresentation:
 
     def windows(self) -> Windows:
         rep = self.representation
-        episodes = self.base_episodes + self.online + self._current()
+        # episodes shorter than c hold no window; dropping them here keeps make_windows quiet
+        episodes = [e for e in self.base_episodes + self.online + self._current() if len(e) >= rep.interval]
         return make_windows(episodes, rep.interval, rep.action_low, rep.action_high)
 
     def update(self, steps: int, batch_size: int, buffer: ReplayBuffer | None) -> dict[str, float]:

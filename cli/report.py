@@ -1,0 +1,50 @@
+"""`marskit plot` and `marskit quickstart`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from marskit.plots import plot_runs
+from marskit.quickstart import QuickstartConfig
+from marskit.quickstart import quickstart as run_quickstart
+from marskit_cli.artifacts import print_lineage
+from marskit_cli.common import console, progress_bar, show_path
+
+
+def plot(
+    refs: list[str] = typer.Argument(..., help="Run ids or folders, or policy refs (their runs)."),
+    out: Path = typer.Option(Path("learning-curves.png"), "--out", help="PNG file to write."),
+) -> None:
+    """Learning curves against environment steps: mean and std band over seeds, one line per method."""
+    show_path("plot", plot_runs(refs, out))
+
+
+def quickstart(
+    env: str = typer.Option("Hopper-v5", "--env", help="Environment of every stage."),
+    finetune_steps: int = typer.Option(40_000, "--finetune-steps", min=1, help="MARS-TD3 env steps."),
+    pretrain_steps: int = typer.Option(3_000, "--pretrain-steps", min=1, help="sc-VAE gradient steps."),
+    dataset_steps: int = typer.Option(20_000, "--dataset-steps", min=1, help="Random-policy steps."),
+    seed: int = typer.Option(0, "--seed", help="Seed of every stage."),
+) -> None:
+    """The whole pipeline on a small default (a few minutes on 2 CPU cores): collect a random
+    dataset, pretrain the sc-VAE, finetune MARS-TD3 at constant:8, evaluate, plot."""
+    config = QuickstartConfig(
+        env_id=env,
+        finetune_steps=finetune_steps,
+        pretrain_steps=pretrain_steps,
+        dataset_steps=dataset_steps,
+        seed=seed,
+    )
+    result = run_quickstart(config, lambda what, unit: progress_bar(what, unit=unit))
+    console.print(f"dataset [bold]{result.dataset_id}[/bold]")
+    console.print(f"representation [bold]{result.representation.ref}[/bold]")
+    console.print(f"policy [bold]{result.policy.ref}[/bold]")
+    print_lineage(result.lineage)
+    evaluation = result.evaluation
+    console.print(
+        f"evaluation return {evaluation.mean_return:.1f} ± {evaluation.std_return:.1f} "
+        f"over {len(evaluation.returns)} episodes (constant:8)"
+    )
+    show_path("learning curve", result.plot)

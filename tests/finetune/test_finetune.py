@@ -1,0 +1,113 @@
+"""The finetune stage: MARS and the baselines train, resume exactly, and refuse misfits early."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from marskit.artifacts import ArtifactStore
+from marskit.errors import CompatibilityError, RunError
+from marskit.evaluation import evaluate
+from marskit.finetune import finetune
+from marskit.loops import Session
+from marskit.policy import load_policy
+from tests.finetune.helpers import small_config, tiny_representation
+
+
+@pytest.mark.parametrize("algo", ["td3", "ddpg", "ppo"])
+def test_mars_trains_with_every_learner_and_records_lineage(algo: str) -> None:
+    ref = tiny_representation()
+    result = finetune(ref, small_config(algo=algo), name=f"mars-{algo}", device="cpu")
+    assert result.artifact.ref == f"mars-{algo}:v1"
+    assert np.isfinite(result.evaluation.mean_return)
+    chain = ArtifactStore().lineage(result.artifact.ref)
+    assert [e.get("ref") or e.get("id") for e in chain] == [
+        f"mars-{algo}:v1",
+        "rep:v1",
+        "test/hopper-random-v0",
+    ]
+    rows = result.run.read_log("eval")
+    assert [int(r["step"]) // 1200 for r in rows] == [1, 2]
+    if algo != "ppo":
+        assert result.run.read_log("representation"), "Algorithm 1's representation updates ran"
+
+
+@pytest.mark.parametrize("method", ["frameskip", "advance", "ideal"])
+def test_baselines_train_and_act_with_their_sequence_length(method: str) -> None:
+    overrides = {"method": method} | (
+        {"steps": 600, "learning_starts": 200, "eval_every": 600} if method == "ideal" else {}
+    )
+    result = finetune(None, small_config(**overrides), name=method, device="cpu")
+    policy = load_policy(result.artifact.ref)
+    sequence = policy.act(np.zeros(11))
+    assert sequence.shape == ((1, 3) if method == "ideal" else (8, 3))
+    if method == "frameskip":
+        assert np.all(sequence == sequence[0])
+
+
+def test_policy_evaluation_matches_stepping_the_raw_env_by_hand() -> None:
+    """Independent oracle: the raw env, stepped with the policy's sequences, gives the same return."""
+    import gymnasium as gym
+
+    finetune(None, small_config(method="frameskip"), name="fs", device="cpu")
+    policy = load_policy("fs")
+    report = evaluate("fs", episodes=2, seed=123)
+    for episode, expected in enumerate(report.returns):
+        env = gym.make("Hopper-v5")
+        obs, _ = env.reset(seed=123 + episode)
+        total, steps, done = 0.0, 0, False
+        while not done:
+            for action in policy.act(obs):
+                obs, reward, terminated, truncated, _ = env.step(action)
+                total += float(reward)
+                steps += 1
+                done = terminated or truncated
+                if done:
+                    break
+        assert total == pytest.approx(expected, rel=1e-9)
+        assert steps == report.lengths[episode]
+
+
+def test_interrupted_run_resumes_to_the_same_policy() -> None:
+    ref = tiny_representation()
+    config = small_config(steps=3200)
+    full = finetune(ref, config, name="full", device="cpu")
+
+    def interrupt(done: int, total: int, metrics: dict) -> None:
+        if done >= 2000:
+            raise KeyboardInterrupt
+
+    with pytest.raises(RunError, match="continue with --resume") as caught:
+        finetune(ref, config, name="part", device="cpu", progress=interrupt)
+    run_id = str(caught.value).rsplit(" ", 1)[-1]
+    resumed = finetune(None, config, name="ignored", device="cpu", resume=run_id)
+    assert resumed.artifact.name == "part"
+    a, b = full.artifact.tensors(), resumed.artifact.tensors()
+    assert a.keys() == b.keys()
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+    assert resumed.evaluation.returns == full.evaluation.returns
+    assert [r["step"] for r in resumed.run.read_log("eval")] == [r["step"] for r in full.run.read_log("eval")]
+
+
+def test_misfit_representation_is_refused_before_training() -> None:
+    ref = tiny_representation(interval=4)
+    with pytest.raises(CompatibilityError, match="4-step sequences.*c_max is 8"):
+        finetune(ref, small_config(), name="x", device="cpu")
+    with pytest.raises(CompatibilityError, match="obs_dim"):
+        finetune(ref, small_config(env_id="Walker2d-v5", schedule="constant:4"), name="x", device="cpu")
+    assert not ArtifactStore().versions("x")
+
+
+@pytest.mark.parametrize(
+    ("form", "expected_reward", "expected_discount"),
+    [("sum", 1.0 + 2.0 + 3.0, 0.9), ("smdp", 1.0 + 0.9 * 2.0 + 0.81 * 3.0, 0.9**3)],
+)
+def test_decision_reward_forms(form: str, expected_reward: float, expected_discount: float) -> None:
+    session = Session.__new__(Session)
+    session.config = small_config(gamma=0.9, reward_form=form)
+    reward, discount = session._decision_reward(np.array([1.0, 2.0, 3.0]), 3, terminated=False)
+    assert reward == pytest.approx(expected_reward)
+    assert discount == pytest.approx(expected_discount)
+    assert session._decision_reward(np.array([1.0]), 1, terminated=True)[1] == 0.0
