@@ -93,7 +93,7 @@ def test_interrupted_run_resumes_to_the_same_policy() -> None:
 
 def test_misfit_representation_is_refused_before_training() -> None:
     ref = tiny_representation(interval=4)
-    with pytest.raises(CompatibilityError, match="4-step sequences.*c_max is 8"):
+    with pytest.raises(CompatibilityError, match=r"4-step sequences.*c_max is 8"):
         finetune(ref, small_config(), name="x", device="cpu")
     with pytest.raises(CompatibilityError, match="obs_dim"):
         finetune(ref, small_config(env_id="Walker2d-v5", schedule="constant:4"), name="x", device="cpu")
