@@ -113,5 +113,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import torch
+
+    torch.set_num_threads(1)  # small MLPs: one thread per run, runs side by side
     os.environ.setdefault("MARSKIT_HOME", str(Path.home() / ".marskit-bench"))
     main()

@@ -64,6 +64,12 @@ app = typer.Typer(
 @app.callback()
 def root(
     debug: bool = typer.Option(False, "--debug", help="Show full tracebacks and debug logging."),
+    threads: int = typer.Option(
+        1, "--threads", min=1, help="CPU threads for torch. Small networks run fastest on one."
+    ),
 ) -> None:
     """Collect data, pretrain a MARS representation, finetune a policy in its latent space, evaluate."""
     logging.basicConfig(level=logging.DEBUG if debug else logging.WARNING, format="%(message)s")
+    import torch
+
+    torch.set_num_threads(threads)
