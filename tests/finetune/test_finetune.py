@@ -111,3 +111,28 @@ def test_decision_reward_forms(form: str, expected_reward: float, expected_disco
     assert reward == pytest.approx(expected_reward)
     assert discount == pytest.approx(expected_discount)
     assert session._decision_reward(np.array([1.0]), 1, terminated=True)[1] == 0.0
+
+
+def test_policy_artifact_acts_with_json_and_safetensors_alone() -> None:
+    """The recipe of docs/artifacts.md: numpy-only acting gives the same sequence as load_policy."""
+    import hashlib
+    import json
+
+    from safetensors.numpy import load_file
+
+    artifact = finetune(None, small_config(method="frameskip"), name="fs", device="cpu").artifact
+    folder = artifact.path
+    manifest = json.loads((folder / "manifest.json").read_text())
+    for name, digest in manifest["files"].items():
+        assert hashlib.sha256((folder / name).read_bytes()).hexdigest() == digest
+    config = json.loads((folder / "config.json").read_text())
+    tensors = load_file(folder / "model.safetensors")
+    obs = np.linspace(-0.5, 0.5, 11).astype(np.float32)
+    x = obs
+    layers = sorted({int(k.split(".")[2]) for k in tensors if k.startswith("actor.net.")})
+    for i, layer in enumerate(layers):
+        x = x @ tensors[f"actor.net.{layer}.weight"].T + tensors[f"actor.net.{layer}.bias"]
+        x = np.maximum(x, 0) if i < len(layers) - 1 else np.tanh(x)
+    low, high = np.array(config["action_low"]), np.array(config["action_high"])
+    expected = np.repeat((low + (x + 1) / 2 * (high - low))[None], config["sequence_length"], axis=0)
+    np.testing.assert_allclose(load_policy("fs").act(obs), expected, rtol=1e-5, atol=1e-6)
