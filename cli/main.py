@@ -16,6 +16,7 @@ app.command("baseline")(finetune.baseline)
 app.command("evaluate")(finetune.evaluate)
 app.command("plot")(report.plot)
 app.command("quickstart")(report.quickstart)
+app.command("bench")(report.bench)
 
 
 def main() -> None:

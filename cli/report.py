@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from marskit.bench import compare
 from marskit.plots import plot_runs
 from marskit.quickstart import QuickstartConfig
 from marskit.quickstart import quickstart as run_quickstart
@@ -48,3 +49,43 @@ def quickstart(
         f"over {len(evaluation.returns)} episodes (constant:8)"
     )
     show_path("learning curve", result.plot)
+
+
+def bench(
+    env: str = typer.Option("Hopper-v5", "--env", help="Environment id."),
+    schedule: str = typer.Option("constant:8", "--schedule", help="Interval schedule of every method."),
+    methods: str = typer.Option("mars,ideal,frameskip,advance", "--methods", help="Comma-separated."),
+    seeds: int = typer.Option(3, "--seeds", min=1, help="Seeds 0..N-1 of every method."),
+    steps: int = typer.Option(300_000, "--steps", min=1, help="Environment steps of every run."),
+    representation: str = typer.Option(
+        None, "--representation", help="MARS representation ref (default: collect and pretrain one)."
+    ),
+    workers: int = typer.Option(2, "--workers", min=1, help="Runs at once (one per core)."),
+    out: Path = typer.Option(Path("bench"), "--out", help="Folder for results.md and curves.png."),
+) -> None:
+    """Compare methods over seeds: a markdown table of final returns and a learning-curve plot."""
+    chosen = [m.strip() for m in methods.split(",") if m.strip()]
+    unknown = sorted(set(chosen) - {"mars", "ideal", "frameskip", "advance"})
+    if unknown:
+        raise typer.BadParameter(f"unknown method(s) {', '.join(unknown)}", param_hint="--methods")
+
+    def report(record: dict) -> None:
+        console.print(
+            f"{record['method']} seed {record['seed']}: final return "
+            f"{record['final_return']:.0f} ({record['wall_seconds']:.0f} s)"
+        )
+
+    table, plot_path = compare(
+        env,
+        schedule,
+        chosen,
+        list(range(seeds)),
+        steps,
+        representation=representation,
+        workers=workers,
+        out=out,
+        on_record=report,
+    )
+    console.print(table)
+    show_path("results", out / "results.md")
+    show_path("plot", plot_path)
