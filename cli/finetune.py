@@ -10,8 +10,7 @@ from rich.table import Table
 from marskit.config import load_config
 from marskit.envs import parse_schedule
 from marskit.evaluation import evaluate as evaluate_policy
-from marskit.finetune import FinetuneConfig, FinetuneResult
-from marskit.finetune import finetune as run_finetune
+from marskit.finetune import FinetuneConfig, FinetuneResult, prepare_finetune, run_finetune
 from marskit_cli.common import config_option, console, device_option, progress_bar, show_path
 
 SCHEDULE_HELP = "Interval schedule: constant:C, uniform:C_MAX, bernoulli:P:C_MAX or trace:FILE."
@@ -98,8 +97,9 @@ def baseline(
 def _train(
     representation: str | None, cfg: FinetuneConfig, name: str, device: str, resume: str | None
 ) -> None:
-    with progress_bar(f"{cfg.method}-{cfg.algo}", unit="env steps") as progress:
-        result = run_finetune(representation, cfg, name=name, device=device, progress=progress, resume=resume)
+    session = prepare_finetune(representation, cfg, name=name, device=device, resume=resume)
+    with progress_bar(f"{session.config.method}-{session.config.algo}", unit="env steps") as progress:
+        result = run_finetune(session, progress)
     _report(result)
 
 

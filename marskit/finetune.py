@@ -13,6 +13,7 @@ from typing import Any, Literal
 import numpy as np
 
 from marskit.artifacts import Artifact
+from marskit.artifacts.store import check_name
 from marskit.config import config_from_dict, config_to_dict
 from marskit.data.store import open_dataset
 from marskit.device import resolve_device
@@ -21,6 +22,7 @@ from marskit.errors import ConfigError, DatasetError, RunError
 from marskit.evaluation import EvaluationResult
 from marskit.latent_updates import OnlineRepresentation
 from marskit.learners import DDPGConfig, PPOConfig, TD3Config
+from marskit.loops import Session
 from marskit.methods import METHODS, build_env
 from marskit.policy import Policy, policy_tensors
 from marskit.representation import (
@@ -105,8 +107,19 @@ def finetune(
     resume: str | Path | None = None,
 ) -> FinetuneResult:
     """Train a policy (MARS when `representation` is given, else the config's baseline method)."""
-    from marskit.loops import Session
+    session = prepare_finetune(representation, config, name=name, device=device, resume=resume)
+    return run_finetune(session, progress)
 
+
+def prepare_finetune(
+    representation: str | Path | None,
+    config: FinetuneConfig,
+    *,
+    name: str,
+    device: str = "auto",
+    resume: str | Path | None = None,
+) -> Session:
+    """Every check and every input loaded, the run folder made: what can fail fails here, early."""
     torch_device = resolve_device(device)
     if resume is not None:
         run = Run.open(resume, "finetune")
@@ -114,6 +127,7 @@ def finetune(
         config = config_from_dict(FinetuneConfig, recorded["config"], source=f"run {run.id}")
         representation = recorded.get("representation")
         name = recorded["name"]
+    check_name(name)
     rep = _representation(representation, config, torch_device)
     env = build_env(config.method, config.env_id, _schedule(config), rep)
     if resume is None:
@@ -122,18 +136,23 @@ def finetune(
     session = Session(config, env, rep, _online(rep, config, torch_device), run, torch_device)
     if resume is not None:
         session.restore()
+    return session
+
+
+def run_finetune(session: Session, progress: ProgressCallback | None = None) -> FinetuneResult:
+    """Train to the end, evaluate, and save the policy artifact."""
     started, first_step = time.perf_counter(), session.env_steps
     try:
         evaluation = session.train(progress)
     except KeyboardInterrupt:
         raise RunError(
-            f"interrupted at {session.env_steps} environment steps; continue with --resume {run.id}"
+            f"interrupted at {session.env_steps} environment steps; continue with --resume {session.run.id}"
         ) from None
     finally:
-        run.close()
+        session.run.close()
     rate = (session.env_steps - first_step) / max(time.perf_counter() - started, 1e-9)
-    artifact = _save_policy(session, config, name, evaluation, rate)
-    return FinetuneResult(artifact, run, evaluation, rate)
+    artifact = _save_policy(session, session.config, session.name, evaluation, rate)
+    return FinetuneResult(artifact, session.run, evaluation, rate)
 
 
 def _schedule(config: FinetuneConfig) -> str | None:

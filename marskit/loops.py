@@ -44,6 +44,7 @@ class Session:
         device: torch.device,
     ) -> None:
         self.config, self.env, self.representation, self.online = config, env, representation, online
+        self.name = run.recorded()["name"]
         self.run, self.device = run, device
         space = env.action_space
         self.low, self.high = space.low.reshape(-1), space.high.reshape(-1)
