@@ -1,6 +1,6 @@
 """Ablation of the sc-VAE on uniform-random Hopper-v5 data, c = 8 (docs/benchmarks/representation.md).
 
-    python benchmarks/ablation_representation.py --env-steps 100000 --steps 6000 --threads 2
+    python benchmarks/ablation_representation.py --env-steps 100000 --steps 6000 --threads 1
 
 Each variant is pretrained with the same data, seed and step budget; the table reports on the
 validation episodes: the relative reconstruction error of encode -> decode (posterior means,
@@ -33,9 +33,12 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("+ scale (eta, zeta)", {"use_dynamics": False}),
     ("+ dynamics", {"use_scale": False}),
     ("full sc-VAE, sum / 0.05 (default)", {}),
+    ("full sc-VAE, sum / 0.01", {"kl_weight": 0.01}),
     ("full sc-VAE, sum / 0.5", {"kl_weight": 0.5}),
     ("full sc-VAE, mean / 0.5 (paper)", {"reduction": "mean", "kl_weight": 0.5}),
     ("full sc-VAE, sum / 0.05, linear head + clip", {"action_head": "linear"}),
+    ("full sc-VAE, sum / 0.05, beta 1", {"beta": 1.0}),
+    ("full sc-VAE, sum / 0.05, beta 0.5", {"beta": 0.5}),
 ]
 
 
@@ -84,7 +87,9 @@ def run(args: argparse.Namespace) -> list[dict[str, Any]]:
     val = windows.split(base.val_fraction, base.seed)[1]
     parent = {"type": "dataset", "id": "random-hopper", "fingerprint": "-"}
     rows = []
-    for label, overrides in VARIANTS:
+    for index, (label, overrides) in enumerate(VARIANTS):
+        if args.only and index not in args.only:
+            continue
         config = replace(base, **overrides)
         started = time.perf_counter()
         artifact = pretrain_episodes(
@@ -120,7 +125,8 @@ def main() -> None:
     parser.add_argument("--env-steps", type=int, default=100_000)
     parser.add_argument("--steps", type=int, default=6_000)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--only", type=int, nargs="*", help="indices into VARIANTS (default all)")
+    parser.add_argument("--threads", type=int, default=1)  # 2 threads crawl on a shared CPU
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     with tempfile.TemporaryDirectory() as home:

@@ -57,19 +57,20 @@ def measure(batch_size: int, seconds: float, config: RepresentationConfig) -> di
     trainer = RepresentationTrainer(Representation.create(shape, low, high, 0), config, "cpu", 0)
     for _ in range(20):  # warm-up: allocator, optimiser state
         trainer.step(trainer.sample(windows, batch_size))
-    steps, sample_time, start = 0, 0.0, time.perf_counter()
+    steps, sample_time, start, cpu_start = 0, 0.0, time.perf_counter(), time.process_time()
     while time.perf_counter() - start < seconds:
         t0 = time.perf_counter()
         batch = trainer.sample(windows, batch_size)
         sample_time += time.perf_counter() - t0
         trainer.step(batch)
         steps += 1
-    elapsed = time.perf_counter() - start
+    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     return {
         "batch_size": batch_size,
         "steps_per_s": steps / elapsed,
         "windows_per_s": steps * batch_size / elapsed,
         "sample_share": sample_time / elapsed,
+        "cpu_ms_per_step": cpu / steps * 1e3,  # CPU time of all threads: robust to other load
     }
 
 
@@ -83,13 +84,13 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     config = RepresentationConfig(hidden=args.hidden)
     print(f"torch {torch.__version__}, {args.threads} threads, hidden {args.hidden}, c = 8")
-    print("| batch | steps/s | windows/s | share in sampling |")
-    print("| ---: | ---: | ---: | ---: |")
+    print("| batch | steps/s | windows/s | share in sampling | CPU ms per step |")
+    print("| ---: | ---: | ---: | ---: | ---: |")
     for batch_size in args.batch_sizes:
         r = measure(batch_size, args.seconds, config)
         print(
             f"| {batch_size} | {r['steps_per_s']:,.0f} | {r['windows_per_s']:,.0f} | "
-            f"{r['sample_share']:.0%} |"
+            f"{r['sample_share']:.0%} | {r['cpu_ms_per_step']:.2f} |"
         )
 
 

@@ -68,7 +68,9 @@ class RepresentationTrainer:
         """
         indices = _evaluation_indices(len(windows))
         sums: dict[str, float] = dict.fromkeys(("loss", *TERMS, "sq_error", "abs_decoded"), 0.0)
-        first = second = 0.0
+        width = self.model.config.interval * self.model.config.act_dim
+        first = torch.zeros(width, dtype=torch.float64, device=self.device)
+        second = torch.zeros_like(first)
         for start in range(0, len(indices), EVAL_CHUNK):
             actions, states, residual, eta, zeta = self._tensors(
                 windows.batch(indices[start : start + EVAL_CHUNK])
@@ -83,9 +85,10 @@ class RepresentationTrainer:
             sums["sq_error"] += float((decoded - actions).square().mean(dim=(1, 2)).sum())
             sums["abs_decoded"] += float(decoded.abs().mean(dim=(1, 2)).sum())
             flat = actions.flatten(1).double()
-            first, second = first + flat.sum(0), second + flat.square().sum(0)
+            first += flat.sum(0)
+            second += flat.square().sum(0)
         total = len(indices)
-        variance = float((second / total - (first / total) ** 2).mean())  # type: ignore[operator]
+        variance = float((second / total - (first / total) ** 2).mean())
         result = {key: sums[key] / total for key in ("loss", *TERMS)}
         result["relative_error"] = sums["sq_error"] / total / max(variance, 1e-12)
         result["decoded_abs_action"] = sums["abs_decoded"] / total
