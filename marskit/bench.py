@@ -98,14 +98,15 @@ def run_jobs(jobs: list[Job], workers: int) -> Iterator[dict[str, Any]]:
         yield from pool.imap_unordered(run_job, jobs)
 
 
-def summary_table(records: list[dict[str, Any]]) -> str:
-    """Markdown: final evaluation return mean, std and median over seeds, per method."""
+def summary_table(records: list[dict[str, Any]], label: Callable[[dict[str, Any]], str] | None = None) -> str:
+    """Markdown: final evaluation return mean, std and median over seeds, per method (or `label`)."""
+    label_of = label or _label
     lines = [
         "| method | seeds | final return mean ± std | median | best (mean over seeds) |",
         "| --- | ---: | ---: | ---: | ---: |",
     ]
-    for label in sorted({_label(r) for r in records}):
-        group = [r for r in records if _label(r) == label]
+    for name in sorted({label_of(r) for r in records}):
+        group = [r for r in records if label_of(r) == name]
         final = np.array([r["final_return"] for r in group])
         best = np.mean([r["best_return"] for r in group])
         lines.append(
