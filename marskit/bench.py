@@ -110,7 +110,7 @@ def summary_table(records: list[dict[str, Any]], label: Callable[[dict[str, Any]
         final = np.array([r["final_return"] for r in group])
         best = np.mean([r["best_return"] for r in group])
         lines.append(
-            f"| {label} | {len(group)} | {final.mean():.0f} ± {final.std():.0f} | "
+            f"| {name} | {len(group)} | {final.mean():.0f} ± {final.std():.0f} | "
             f"{np.median(final):.0f} | {best:.0f} |"
         )
     return "\n".join(lines)

@@ -1,0 +1,15 @@
+"""The comparison table: per method, over seeds, from run records."""
+
+from __future__ import annotations
+
+from marskit.bench import summary_table
+
+
+def test_summary_table_groups_methods_and_computes_statistics() -> None:
+    records = [
+        {"method": "mars", "algo": "td3", "seed": s, "final_return": r, "best_return": r + 10}
+        for s, r in enumerate([100.0, 300.0, 200.0])
+    ] + [{"method": "frameskip", "algo": "td3", "seed": 0, "final_return": 50.0, "best_return": 60.0}]
+    table = summary_table(records).splitlines()
+    assert table[2] == "| MARS-TD3 | 3 | 200 ± 82 | 200 | 210 |"
+    assert table[3] == "| TD3-frameskip | 1 | 50 ± 0 | 50 | 60 |"
