@@ -37,7 +37,11 @@ def device_option() -> Any:
 
 @contextlib.contextmanager
 def progress_bar(description: str, unit: str = "steps") -> Iterator[ProgressCallback]:
-    """A rich progress bar fed by the library's `progress(done, total, metrics)` callback."""
+    """A rich progress bar fed by the library's `progress(done, total, metrics)` callback.
+
+    It appears at the first report, so an error raised while a stage checks its inputs is the only
+    thing printed.
+    """
     columns = [
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -47,16 +51,23 @@ def progress_bar(description: str, unit: str = "steps") -> Iterator[ProgressCall
         TimeRemainingColumn(),
         TextColumn("{task.fields[info]}"),
     ]
-    with Progress(*columns, console=err_console, transient=False) as progress:
-        task = progress.add_task(description, total=None, rate="-", info="")
+    progress = Progress(*columns, console=err_console, transient=False)
+    task = progress.add_task(description, total=None, rate="-", info="", start=False)
 
-        def update(done: int, total: int, metrics: dict[str, float]) -> None:
-            elapsed = progress.tasks[task].elapsed or 0.0
-            rate = f"{done / elapsed:,.0f}" if elapsed > 0.5 else "-"
-            info = "  ".join(f"{k} {v:.4g}" for k, v in metrics.items())
-            progress.update(task, completed=done, total=total, rate=rate, info=info)
+    def update(done: int, total: int, metrics: dict[str, float]) -> None:
+        if not progress.live.is_started:
+            progress.start()
+            progress.start_task(task)
+        elapsed = progress.tasks[task].elapsed or 0.0
+        rate = f"{done / elapsed:,.0f}" if elapsed > 0.5 else "-"
+        info = "  ".join(f"{k} {v:.4g}" for k, v in metrics.items())
+        progress.update(task, completed=done, total=total, rate=rate, info=info)
 
+    try:
         yield update
+    finally:
+        if progress.live.is_started:
+            progress.stop()
 
 
 def show_path(label: str, path: Path | str) -> None:
