@@ -32,18 +32,26 @@ def _positive(value: int | None) -> int | None:
     return value
 
 
+ENV = typer.Option(None, "--env", help="Environment id, e.g. Hopper-v5.")
+ALGO = typer.Option(None, "--algo", help="Learner: td3, ddpg or ppo.")
+STEPS = typer.Option(None, "--steps", help=STEPS_HELP, callback=_positive)
+SEED = typer.Option(None, "--seed", help="Seed of networks, exploration, episodes, schedule.")
+REWARD_FORM = typer.Option(None, "--reward-form", help="sum (paper: gamma per decision) or smdp (gamma^k).")
+RESUME = typer.Option(None, "--resume", help="Continue an interrupted run (its RUN id).")
+
+
 def finetune(
     representation: str = typer.Argument(
         None, help="Representation ref (NAME, NAME:vK, or a folder) from `marskit pretrain`."
     ),
-    env: str = typer.Option(None, "--env", help="Environment id, e.g. Hopper-v5."),
-    algo: str = typer.Option(None, "--algo", help="Learner in the latent space: td3, ddpg or ppo."),
+    env: str = ENV,
+    algo: str = ALGO,
     schedule: str = typer.Option(None, "--schedule", help=SCHEDULE_HELP, callback=_schedule),
-    steps: int = typer.Option(None, "--steps", help=STEPS_HELP, callback=_positive),
-    seed: int = typer.Option(None, "--seed", help="Seed of networks, exploration, episodes, schedule."),
-    reward_form: str = typer.Option(None, "--reward-form", help="sum (paper) or smdp (gamma^k)."),
+    steps: int = STEPS,
+    seed: int = SEED,
+    reward_form: str = REWARD_FORM,
     name: str = typer.Option(None, "--name", help="Name of the policy artifact (default: mars-ENV)."),
-    resume: str = typer.Option(None, "--resume", help="Continue an interrupted run (its RUN id)."),
+    resume: str = RESUME,
     config: Path = config_option(),
     device: str = device_option(),
 ) -> None:
@@ -65,15 +73,16 @@ def finetune(
 
 def baseline(
     method: str = typer.Argument(..., help="ideal (TD3 observing every step), frameskip or advance."),
-    env: str = typer.Option(None, "--env", help="Environment id, e.g. Hopper-v5."),
-    algo: str = typer.Option(None, "--algo", help="td3, ddpg or ppo."),
+    env: str = ENV,
+    algo: str = ALGO,
     schedule: str = typer.Option(
         None, "--schedule", help=SCHEDULE_HELP + " Not for ideal.", callback=_schedule
     ),
-    steps: int = typer.Option(None, "--steps", help=STEPS_HELP, callback=_positive),
-    seed: int = typer.Option(None, "--seed", help="Seed of networks, exploration, episodes, schedule."),
+    steps: int = STEPS,
+    seed: int = SEED,
+    reward_form: str = REWARD_FORM,
     name: str = typer.Option(None, "--name", help="Name of the policy artifact (default: METHOD-ENV)."),
-    resume: str = typer.Option(None, "--resume", help="Continue an interrupted run (its RUN id)."),
+    resume: str = RESUME,
     config: Path = config_option(),
     device: str = device_option(),
 ) -> None:
@@ -88,6 +97,7 @@ def baseline(
         "schedule": schedule,
         "steps": steps,
         "seed": seed,
+        "reward_form": reward_form,
         "method": method,
     }
     cfg = load_config(FinetuneConfig, config, options)
