@@ -106,14 +106,16 @@ class SequencePolicy:
 
 def load_sequence_policy(ref: str, space: gym.spaces.Box) -> SequencePolicy:
     """A policy artifact by ref (name, name:vK or folder), played open-loop."""
-    try:
-        from marskit.policy import load_policy
-    except ImportError:
+    from marskit.policy import load_policy  # imported here: it pulls in the learners and torch
+
+    policy = load_policy(ref)
+    act_dim = policy.environment.get("act_dim", space.shape[0])
+    if act_dim != space.shape[0]:
         raise DatasetError(
-            f"policy {ref!r} is not random, colored:BETA or waypoint, and policy artifacts cannot "
-            "be loaded in this marskit version (marskit.policy is missing)"
-        ) from None
-    return SequencePolicy(load_policy(ref), space)
+            f"policy {policy.ref} acts in {policy.environment.get('id')} ({act_dim} actions), "
+            f"not in an environment with {space.shape[0]}"
+        )
+    return SequencePolicy(policy, space)
 
 
 def episode_block(env: gym.Env) -> int:
