@@ -55,7 +55,7 @@ def print_lineage(chain: list[dict[str, Any]]) -> None:
     for depth, entry in enumerate(chain):
         arrow = "  " * depth + ("└─ " if depth else "")
         if entry["type"] == "artifact":
-            status = f"  [{entry['status']}]" if "status" in entry else ""
+            status = f"  ({entry['status']})" if "status" in entry else ""
             console.print(f"{arrow}{entry['kind']} [bold]{entry['ref']}[/bold]{status}")
         else:
             fingerprint = entry.get("fingerprint", "")[:16]
