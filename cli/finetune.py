@@ -50,6 +50,11 @@ def finetune(
     steps: int = STEPS,
     seed: int = SEED,
     reward_form: str = REWARD_FORM,
+    representation_updates: bool = typer.Option(
+        None,
+        "--representation-updates/--no-representation-updates",
+        help="Keep training the sc-VAE on played windows (Algorithm 1; off by default, see docs).",
+    ),
     name: str = typer.Option(None, "--name", help="Name of the policy artifact (default: mars-ENV)."),
     resume: str = RESUME,
     config: Path = config_option(),
@@ -65,6 +70,7 @@ def finetune(
         "steps": steps,
         "seed": seed,
         "reward_form": reward_form,
+        "representation_updates": representation_updates,
         "method": "mars",
     }
     cfg = load_config(FinetuneConfig, config, options)

@@ -57,7 +57,9 @@ class FinetuneConfig:
     eval_every: int = 20_000  # environment steps between evaluations (deterministic policy)
     eval_episodes: int = 5  # episodes per evaluation, on a fresh seeded environment
     checkpoint_every: int = 50_000  # environment steps between checkpoints (taken at an episode end)
-    representation_updates: bool = True  # Algorithm 1: keep training the sc-VAE on played windows
+    # Algorithm 1 keeps training the sc-VAE on played windows; measured on Hopper-v5 constant:8
+    # (docs/benchmarks.md) the runs without it kept what they learned, so it is off by default
+    representation_updates: bool = False
     representation_every: int = 10_000  # environment steps between representation updates
     representation_steps: int = 200  # sc-VAE gradient steps per update
     reencode: bool = True  # re-encode stored latent actions after each representation update

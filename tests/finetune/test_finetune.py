@@ -18,7 +18,8 @@ from tests.finetune.helpers import small_config, tiny_representation
 @pytest.mark.parametrize("algo", ["td3", "ddpg", "ppo"])
 def test_mars_trains_with_every_learner_and_records_lineage(algo: str) -> None:
     ref = tiny_representation()
-    result = finetune(ref, small_config(algo=algo), name=f"mars-{algo}", device="cpu")
+    config = small_config(algo=algo, representation_updates=True)
+    result = finetune(ref, config, name=f"mars-{algo}", device="cpu")
     assert result.artifact.ref == f"mars-{algo}:v1"
     assert np.isfinite(result.evaluation.mean_return)
     chain = ArtifactStore().lineage(result.artifact.ref)
@@ -71,7 +72,7 @@ def test_policy_evaluation_matches_stepping_the_raw_env_by_hand() -> None:
 
 def test_interrupted_run_resumes_to_the_same_policy() -> None:
     ref = tiny_representation()
-    config = small_config(steps=3200)
+    config = small_config(steps=3200, representation_updates=True)  # online updates resume too
     full = finetune(ref, config, name="full", device="cpu")
 
     def interrupt(done: int, total: int, metrics: dict) -> None:
