@@ -48,8 +48,3 @@ def build_env(method: str, env_id: str, schedule: str | None, representation: An
 def to_box(action: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     """Map a learner's action in [-1, 1] affinely onto the box [low, high]."""
     return (low + (np.asarray(action, dtype=np.float32) + 1.0) * 0.5 * (high - low)).astype(np.float32)
-
-
-def sequence_length(method: str, schedule_c_max: int) -> int:
-    """How many actions one decision sends (1 for ideal, whose every step is observed)."""
-    return 1 if method == "ideal" else schedule_c_max
