@@ -17,7 +17,7 @@ import torch
 from marskit.checkpoint import load_state, save_state
 from marskit.evaluation import EvaluationResult, evaluate_sequences
 from marskit.latent_updates import OnlineRepresentation, pad_states
-from marskit.learners import DDPG, PPO, TD3, ReplayBuffer, RolloutBuffer, off_policy_fields
+from marskit.learners import DDPG, PPO, TD3, PPOStep, ReplayBuffer, RolloutBuffer, off_policy_fields
 from marskit.methods import to_box
 from marskit.policy import Policy
 from marskit.representation import Representation
@@ -140,7 +140,15 @@ class Session:
             reward, discount = float(rewards.sum()), gamma
         return reward, 0.0 if terminated else discount
 
-    def _store_off_policy(self, obs, action, reward, next_obs, discount, info) -> None:
+    def _store_off_policy(
+        self,
+        obs: np.ndarray,
+        action: np.ndarray,
+        reward: float,
+        next_obs: np.ndarray,
+        discount: float,
+        info: dict[str, Any],
+    ) -> None:
         row = {"obs": obs, "action": action, "reward": reward, "next_obs": next_obs, "discount": discount}
         if self.representation is not None:
             c = self.representation.interval
@@ -148,7 +156,16 @@ class Session:
             row["states"] = pad_states(info["observations"], c + 1).reshape(-1)
         self.buffer.add(**row)
 
-    def _store_on_policy(self, obs, step, reward, discount, next_obs, terminated, truncated) -> None:
+    def _store_on_policy(
+        self,
+        obs: np.ndarray,
+        step: PPOStep,
+        reward: float,
+        discount: float,
+        next_obs: np.ndarray,
+        terminated: bool,
+        truncated: bool,
+    ) -> None:
         """PPO: a truncated episode bootstraps from V(last state); a full rollout is learned from."""
         done = terminated or truncated
         final = float(self.learner.value(next_obs)) if truncated and not terminated else 0.0
