@@ -8,7 +8,7 @@ uninterrupted run would have done.
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -23,6 +23,9 @@ from marskit.policy import Policy
 from marskit.representation import Representation
 from marskit.runs import ProgressCallback, Run
 
+if TYPE_CHECKING:
+    from marskit.finetune import FinetuneConfig
+
 LOG_EVERY = 5_000  # environment steps between rows of train.csv
 EVAL_SEED = 10_000_000  # evaluation episodes never share a seed with training episodes
 
@@ -36,7 +39,7 @@ class Session:
 
     def __init__(
         self,
-        config: Any,
+        config: FinetuneConfig,
         env: gym.Env,
         representation: Representation | None,
         online: OnlineRepresentation | None,
@@ -295,7 +298,7 @@ class Session:
         self._started = time.perf_counter()
 
 
-def _make_learner(config: Any, obs_dim: int, act_dim: int, device: torch.device) -> Any:
+def _make_learner(config: FinetuneConfig, obs_dim: int, act_dim: int, device: torch.device) -> Any:
     if config.algo == "td3":
         return TD3(obs_dim, act_dim, config.td3, device, config.seed)
     if config.algo == "ddpg":
