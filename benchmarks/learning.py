@@ -19,6 +19,7 @@ from typing import Any
 import torch
 
 from marskit.bench import Job, prepare_representation, run_jobs
+from marskit.envs import parse_schedule
 
 
 def parse_value(text: str) -> Any:
@@ -45,7 +46,7 @@ def main() -> None:
     rep_overrides = {k: parse_value(v) for k, v in (item.split("=", 1) for item in args.rep_set)}
     representation = None
     if "mars" in args.methods:
-        interval = int(args.schedule.split(":")[-1])
+        interval = parse_schedule(args.schedule).c_max
         representation = prepare_representation(args.env, interval, args.pretrain_steps, rep_overrides)
     jobs = [
         Job(args.env, m, s, args.schedule, args.steps, representation, overrides)

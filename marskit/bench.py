@@ -16,6 +16,7 @@ import numpy as np
 
 from marskit.artifacts import ArtifactStore
 from marskit.config import load_config
+from marskit.envs import parse_schedule
 from marskit.plots import plot_runs
 
 DATASET_STEPS = 100_000
@@ -129,8 +130,11 @@ def compare(
     on_record: Callable[[dict[str, Any]], None] | None = None,
 ) -> tuple[str, Path]:
     """`marskit bench`: every method x seed, then `out/results.md` and `out/curves.png`."""
+    interval = parse_schedule(schedule).c_max  # a malformed schedule fails here, before any run
     if "mars" in methods and representation is None:
-        representation = prepare_representation(env_id, int(schedule.split(":")[-1]))
+        representation = prepare_representation(env_id, interval)
+    elif "mars" in methods:
+        ArtifactStore().load(representation, kind="representation")  # fail before spawning runs
     jobs = [Job(env_id, m, s, schedule, steps, representation) for s in seeds for m in methods]
     records = []
     for record in run_jobs(jobs, workers):

@@ -12,6 +12,7 @@ from marskit.artifacts import Artifact, ArtifactStore
 from marskit.data.collect import collect
 from marskit.data.ids import next_free_id
 from marskit.data.store import list_datasets
+from marskit.envs import parse_schedule
 from marskit.evaluation import EvaluationResult, evaluate
 from marskit.finetune import FinetuneConfig, finetune
 from marskit.home import marskit_home
@@ -60,7 +61,7 @@ def quickstart(config: QuickstartConfig, stage: Stage) -> QuickstartResult:
             dataset_id=dataset_id,
             progress=progress,
         )
-    interval = int(config.schedule.split(":")[-1])
+    interval = parse_schedule(config.schedule).c_max
     rep_config = RepresentationConfig(
         interval=interval,
         steps=config.pretrain_steps,

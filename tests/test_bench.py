@@ -13,3 +13,18 @@ def test_summary_table_groups_methods_and_computes_statistics() -> None:
     table = summary_table(records).splitlines()
     assert table[2] == "| MARS-TD3 | 3 | 200 ± 82 | 200 | 210 |"
     assert table[3] == "| TD3-frameskip | 1 | 50 ± 0 | 50 | 60 |"
+
+
+def test_compare_refuses_bad_inputs_before_any_run(tmp_path) -> None:
+    import pytest
+
+    from marskit.bench import compare
+    from marskit.errors import ArtifactError, ConfigError
+
+    with pytest.raises(ConfigError, match="accepted forms"):
+        compare(
+            "Hopper-v5", "sometimes:8", ["frameskip"], [0], 100, representation=None, workers=1, out=tmp_path
+        )
+    with pytest.raises(ArtifactError, match="no artifact named 'nope'"):
+        compare("Hopper-v5", "constant:8", ["mars"], [0], 100, representation="nope", workers=1, out=tmp_path)
+    assert not any(tmp_path.iterdir())

@@ -114,6 +114,11 @@ class Critic(nn.Module):
         return x.squeeze(-1)
 
 
+def cpu_tensors(module: nn.Module) -> dict[str, torch.Tensor]:
+    """A module's weights as detached CPU copies: what an artifact stores of an actor."""
+    return {k: v.detach().cpu().clone() for k, v in module.state_dict().items()}
+
+
 def actor_from_tensors(tensors: dict[str, torch.Tensor], device: torch.device | str = "cpu") -> nn.Module:
     """Rebuild an `Actor` or `GaussianActor` from its state dict; sizes are read from the shapes.
 

@@ -15,7 +15,7 @@ import torch
 from torch import nn
 
 from marskit.errors import CompatibilityError, ConfigError
-from marskit.learners.networks import Actor, Critic, actor_from_tensors
+from marskit.learners.networks import Actor, Critic, actor_from_tensors, cpu_tensors
 
 
 def adam(params: Iterable[nn.Parameter], lr: float, device: torch.device) -> torch.optim.Adam:
@@ -100,7 +100,7 @@ class OffPolicyLearner:
 
     def actor_tensors(self) -> dict[str, torch.Tensor]:
         """The actor's weights on the CPU: all another project needs to act deterministically."""
-        return {k: v.detach().cpu().clone() for k, v in self.actor.state_dict().items()}
+        return cpu_tensors(self.actor)
 
     @classmethod
     def actor_from_tensors(

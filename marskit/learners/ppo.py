@@ -17,7 +17,7 @@ import torch
 from torch import nn
 
 from marskit.errors import CompatibilityError, ConfigError
-from marskit.learners.networks import GaussianActor, actor_from_tensors, mlp
+from marskit.learners.networks import GaussianActor, actor_from_tensors, cpu_tensors, mlp
 from marskit.learners.offpolicy import adam, check_hidden, check_positive, clone_tree, obs_tensor
 from marskit.learners.rollout import RolloutBuffer
 
@@ -169,7 +169,7 @@ class PPO:
 
     def actor_tensors(self) -> dict[str, torch.Tensor]:
         """Mean network and log std on the CPU; `actor_from_tensors` acts with the clipped mean."""
-        return {k: v.detach().cpu().clone() for k, v in self.actor.state_dict().items()}
+        return cpu_tensors(self.actor)
 
     @classmethod
     def actor_from_tensors(
