@@ -38,6 +38,7 @@ def main() -> None:
     parser.add_argument("--methods", nargs="+", default=["mars", "frameskip"])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--pretrain-steps", type=int, default=20_000)
+    parser.add_argument("--dataset-policy", default="random", help="policy of the pretraining data")
     parser.add_argument("--set", action="append", default=[], help="FinetuneConfig key=value")
     parser.add_argument("--rep-set", action="append", default=[], help="RepresentationConfig key=value")
     parser.add_argument("--out", type=Path, required=True)
@@ -47,7 +48,9 @@ def main() -> None:
     representation = None
     if "mars" in args.methods:
         interval = parse_schedule(args.schedule).c_max
-        representation = prepare_representation(args.env, interval, args.pretrain_steps, rep_overrides)
+        representation = prepare_representation(
+            args.env, interval, args.pretrain_steps, rep_overrides, args.dataset_policy
+        )
     jobs = [
         Job(args.env, m, s, args.schedule, args.steps, representation, overrides)
         for s in args.seeds

@@ -34,20 +34,25 @@ class Job:
 
 
 def prepare_representation(
-    env_id: str, interval: int, pretrain_steps: int = 20_000, overrides: dict[str, Any] | None = None
+    env_id: str,
+    interval: int,
+    pretrain_steps: int = 20_000,
+    overrides: dict[str, Any] | None = None,
+    policy: str = "random",
 ) -> str:
-    """Collect a 100k-step random dataset and pretrain on it, once; return the representation ref."""
+    """Collect a 100k-step dataset with `policy` and pretrain on it, once; return the representation ref."""
     from marskit.data.collect import collect
     from marskit.data.store import list_datasets
     from marskit.representation import RepresentationConfig, pretrain
 
     overrides = overrides or {}
     name = env_id.split("-")[0].lower()
-    dataset = f"{name}/random-100k-v0"
+    dataset = f"{name}/{policy}-100k-v0"
     if dataset not in list_datasets():
-        collect(env_id, "random", steps=DATASET_STEPS, episodes=None, seed=0, dataset_id=dataset)
+        collect(env_id, policy, steps=DATASET_STEPS, episodes=None, seed=0, dataset_id=dataset)
     suffix = "-".join(f"{k}{v}" for k, v in sorted(overrides.items()))
-    rep_name = f"{name}-c{interval}" + (f"-{suffix}" if suffix else "")
+    source = "" if policy == "random" else f"-{policy}"
+    rep_name = f"{name}-c{interval}{source}" + (f"-{suffix}" if suffix else "")
     if ArtifactStore().versions(rep_name):
         return rep_name
     values = {"interval": interval, "steps": pretrain_steps, **overrides}
