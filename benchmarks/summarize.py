@@ -1,6 +1,9 @@
 """Tables and curves for docs/benchmarks.md from the JSON lines of benchmarks/learning.py.
 
 python benchmarks/summarize.py benchmarks/results/hopper-c8-default.jsonl --plot docs/img/hopper-c8.png
+
+`--at STEPS` reads longer runs at their evaluation at STEPS (ideal TD3 does not see the schedule, so
+one 300k ideal run serves every table of its environment up to 300k).
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from marskit.bench import summary_table
+from marskit.bench import method_label, summary_table
 from marskit.plots import Curve, plot_curves
 
 
@@ -20,11 +23,22 @@ def load(files: list[Path]) -> list[dict]:
 
 
 def variant(record: dict) -> str:
-    parts = [
-        f"{k}={v}"
-        for k, v in sorted({**record.get("overrides", {}), **record.get("rep_overrides", {})}.items())
-    ]
-    return record["method"] + (f" ({', '.join(parts)})" if parts else "")
+    changes = {**record.get("overrides", {}), **record.get("rep_overrides", {})}
+    parts = [f"{k}={v}" for k, v in sorted(changes.items()) if k != "algo"]
+    return method_label(record) + (f" ({', '.join(parts)})" if parts else "")
+
+
+def read_at(record: dict, steps: int) -> dict:
+    """The record as if the run had stopped at its first evaluation at or after `steps`.
+
+    (A run evaluates at the first decision boundary past each multiple of `eval_every`.)
+    """
+    ends = [i for i, (step, _) in enumerate(record["curve"]) if step >= steps]
+    if not ends or ends[0] == len(record["curve"]) - 1:
+        return record
+    curve = record["curve"][: ends[0] + 1]
+    best = max(value for _, value in curve)
+    return {**record, "curve": curve, "final_return": curve[-1][1], "best_return": best}
 
 
 def curves(records: list[dict]) -> list[Curve]:
@@ -43,8 +57,11 @@ def main() -> None:
     parser.add_argument("files", type=Path, nargs="+")
     parser.add_argument("--plot", type=Path)
     parser.add_argument("--title", default="Hopper-v5 · constant:8")
+    parser.add_argument("--at", type=int, help="read longer runs at their evaluation at this step")
     args = parser.parse_args()
     records = load(args.files)
+    if args.at is not None:
+        records = [read_at(r, args.at) for r in records]
     print(summary_table(records, label=variant))
     for record in sorted(records, key=lambda r: (variant(r), r["seed"])):
         print(

@@ -106,7 +106,7 @@ def run_jobs(jobs: list[Job], workers: int) -> Iterator[dict[str, Any]]:
 
 def summary_table(records: list[dict[str, Any]], label: Callable[[dict[str, Any]], str] | None = None) -> str:
     """Markdown: final evaluation return mean, std and median over seeds, per method (or `label`)."""
-    label_of = label or _label
+    label_of = label or method_label
     lines = [
         "| method | seeds | final return mean ± std | median | best (mean over seeds) |",
         "| --- | ---: | ---: | ---: | ---: |",
@@ -153,6 +153,7 @@ def compare(
     return table, plot
 
 
-def _label(record: dict[str, Any]) -> str:
+def method_label(record: dict[str, Any]) -> str:
+    """MARS-TD3, TD3-frameskip, ...: the names the paper uses."""
     algo = record.get("algo", "td3").upper()
     return f"MARS-{algo}" if record["method"] == "mars" else f"{algo}-{record['method']}"
