@@ -2,8 +2,9 @@
 
 python benchmarks/summarize.py benchmarks/results/hopper-c8-default.jsonl --plot docs/img/hopper-c8.png
 
-`--at STEPS` reads longer runs at their evaluation at STEPS (ideal TD3 does not see the schedule, so
-one 300k ideal run serves every table of its environment up to 300k).
+A file may name the methods to take from it: `FILE:frameskip,advance`. `--at STEPS` reads longer
+runs at their evaluation at STEPS (ideal TD3 does not see the schedule, so one 300k ideal run serves
+every table of its environment up to 300k).
 """
 
 from __future__ import annotations
@@ -18,8 +19,15 @@ from marskit.bench import method_label, summary_table
 from marskit.plots import Curve, plot_curves
 
 
-def load(files: list[Path]) -> list[dict]:
-    return [json.loads(line) for file in files for line in file.read_text().splitlines() if line]
+def load(sources: list[str]) -> list[dict]:
+    """Every record of every `FILE` or `FILE:METHOD,METHOD` source."""
+    records = []
+    for source in sources:
+        path, _, methods = source.partition(":")
+        wanted = set(methods.split(",")) if methods else None
+        found = [json.loads(line) for line in Path(path).read_text().splitlines() if line]
+        records += [r for r in found if wanted is None or r["method"] in wanted]
+    return records
 
 
 def variant(record: dict) -> str:
@@ -54,12 +62,12 @@ def curves(records: list[dict]) -> list[Curve]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("files", type=Path, nargs="+")
+    parser.add_argument("sources", nargs="+", help="FILE or FILE:METHOD,METHOD")
     parser.add_argument("--plot", type=Path)
     parser.add_argument("--title", default="Hopper-v5 · constant:8")
     parser.add_argument("--at", type=int, help="read longer runs at their evaluation at this step")
     args = parser.parse_args()
-    records = load(args.files)
+    records = load(args.sources)
     if args.at is not None:
         records = [read_at(r, args.at) for r in records]
     print(summary_table(records, label=variant))
