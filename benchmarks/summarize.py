@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from marskit.bench import method_label, summary_table
+from marskit.finetune import FinetuneConfig
 from marskit.plots import Curve, plot_curves
+from marskit.representation import RepresentationConfig
 
 
 def load(sources: list[str]) -> list[dict]:
@@ -31,8 +34,10 @@ def load(sources: list[str]) -> list[dict]:
 
 
 def variant(record: dict) -> str:
+    """The method's name and what the run changed from today's defaults."""
+    defaults = {**asdict(FinetuneConfig()), **asdict(RepresentationConfig())}
     changes = {**record.get("overrides", {}), **record.get("rep_overrides", {})}
-    parts = [f"{k}={v}" for k, v in sorted(changes.items()) if k != "algo"]
+    parts = [f"{k}={v}" for k, v in sorted(changes.items()) if k != "algo" and defaults.get(k) != v]
     return method_label(record) + (f" ({', '.join(parts)})" if parts else "")
 
 
