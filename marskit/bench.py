@@ -47,12 +47,13 @@ def prepare_representation(
 
     overrides = overrides or {}
     name = env_id.split("-")[0].lower()
-    dataset = f"{name}/{policy}-100k-v0"
+    source = policy.replace(":", "-").replace("/", "-")  # a policy ref names the data too
+    dataset = f"{name}/{source}-100k-v0"
     if dataset not in list_datasets():
         collect(env_id, policy, steps=DATASET_STEPS, episodes=None, seed=0, dataset_id=dataset)
     suffix = "-".join(f"{k}{v}" for k, v in sorted(overrides.items()))
-    source = "" if policy == "random" else f"-{policy}"
-    rep_name = f"{name}-c{interval}{source}" + (f"-{suffix}" if suffix else "")
+    data = "" if policy == "random" else f"-{source}"
+    rep_name = f"{name}-c{interval}{data}" + (f"-{suffix}" if suffix else "")
     if ArtifactStore().versions(rep_name):
         return rep_name
     values = {"interval": interval, "steps": pretrain_steps, **overrides}
