@@ -18,7 +18,7 @@ import numpy as np
 
 from marskit.bench import method_label, summary_table
 from marskit.finetune import FinetuneConfig
-from marskit.plots import Curve, plot_curves
+from marskit.plots import Curve, align, plot_curves
 from marskit.representation import RepresentationConfig
 
 
@@ -58,9 +58,8 @@ def curves(records: list[dict]) -> list[Curve]:
     found = []
     for label in sorted({variant(r) for r in records}):
         group = [r for r in records if variant(r) == label]
-        end = min(r["curve"][-1][0] for r in group)
-        grid = np.array([s for s, _ in group[0]["curve"] if s <= end], dtype=float)
-        values = np.stack([np.interp(grid, *zip(*r["curve"], strict=True)) for r in group])
+        seeds = [(np.array([p[0] for p in r["curve"]]), np.array([p[1] for p in r["curve"]])) for r in group]
+        grid, values = align(seeds)
         found.append(Curve(label, grid, values.mean(0), values.std(0), len(group)))
     return found
 

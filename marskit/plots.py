@@ -52,21 +52,29 @@ def label_of(run: Run) -> str:
     )
 
 
+def align(seeds: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """(steps, values) per seed onto one grid: the first seed's evaluations, as many as every seed has.
+
+    A run evaluates at the first decision boundary past each multiple of `eval_every`, so the k-th
+    evaluations of two seeds are a few steps apart; each seed is interpolated onto the grid.
+    """
+    count = min(len(steps) for steps, _ in seeds)
+    grid = np.asarray(seeds[0][0][:count], dtype=float)
+    return grid, np.stack([np.interp(grid, steps, values) for steps, values in seeds])
+
+
 def curves(runs: list[Run]) -> list[Curve]:
-    """Group runs by method label; interpolate each seed's evaluations onto the shared steps."""
-    grouped: dict[str, list[list[dict[str, float]]]] = defaultdict(list)
+    """Group runs by method label; each seed's evaluations on the shared grid."""
+    grouped: dict[str, list[tuple[np.ndarray, np.ndarray]]] = defaultdict(list)
     for run in runs:
         rows = run.read_log("eval")
         if not rows:
             raise RunError(f"run {run.id} has no evaluations yet")
-        grouped[label_of(run)].append(rows)
+        steps = np.array([row["step"] for row in rows])
+        grouped[label_of(run)].append((steps, np.array([row["return_mean"] for row in rows])))
     result = []
     for label, seeds in grouped.items():
-        end = min(rows[-1]["step"] for rows in seeds)
-        grid = np.array(sorted({row["step"] for row in seeds[0] if row["step"] <= end}))
-        values = np.stack(
-            [np.interp(grid, [r["step"] for r in rows], [r["return_mean"] for r in rows]) for rows in seeds]
-        )
+        grid, values = align(seeds)
         result.append(Curve(label, grid, values.mean(axis=0), values.std(axis=0), len(seeds)))
     return result
 
