@@ -59,7 +59,7 @@ def main() -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     for record in run_jobs(jobs, args.workers):
         record["rep_overrides"] = rep_overrides
-        if "mars" in args.methods and args.dataset_policy != "random":
+        if record["method"] == "mars" and args.dataset_policy != "random":
             record["rep_overrides"] = {**rep_overrides, "data": args.dataset_policy}
         with open(args.out, "a") as handle:
             handle.write(json.dumps(record) + "\n")
