@@ -39,6 +39,8 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("full sc-VAE, sum / 0.05, linear head + clip", {"action_head": "linear"}),
     ("full sc-VAE, sum / 0.05, beta 1", {"beta": 1.0}),
     ("full sc-VAE, sum / 0.05, beta 0.5", {"beta": 0.5}),
+    ("full sc-VAE, sum / 0.05, latent 16", {"latent_dim": 16}),
+    ("full sc-VAE, sum / 0.05, latent 24", {"latent_dim": 24}),
 ]
 
 

@@ -4,7 +4,8 @@ Every executed step is recorded as a trajectory, so the sc-VAE keeps training on
 that the current policy actually plays (random-policy data shows the decoder only near-start states:
 random Hopper episodes last ~18 steps). After each update the latent bounds are refreshed and every
 stored latent action is re-encoded from its executed sequence, so that the critic's Q(s, a) keeps
-describing what was played under the new decoder.
+describing what was played under the new decoder. The actor can be refitted too (`refit_actor`),
+so that its latent actions keep decoding to the sequences it played before the update.
 """
 
 from __future__ import annotations
@@ -12,6 +13,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
 
 from marskit.data.episodes import Episode
 from marskit.data.windows import Windows, make_windows
@@ -20,6 +24,9 @@ from marskit.representation import Representation, RepresentationTrainer
 
 _ENCODE_CHUNK = 8192
 _BOUND_SAMPLE = 50_000
+REFIT_STATES = 4096  # stored states whose played sequences the actor keeps across an update
+REFIT_BATCH = 256
+REFIT_LR = 1e-3
 
 
 class OnlineRepresentation:
@@ -109,6 +116,42 @@ class OnlineRepresentation:
         if not self._actions:
             return []
         return [_episode(np.concatenate(self._obs), np.concatenate(self._actions))]
+
+
+def played_sequences(representation: Representation, actor: nn.Module, states: torch.Tensor) -> torch.Tensor:
+    """The sequences the actor's latent actions decode to on `states`, before an update moves them."""
+    with torch.no_grad():
+        return representation.decode_tensor(states, actor(states))
+
+
+def refit_actor(
+    representation: Representation,
+    actor: nn.Module,
+    states: torch.Tensor,
+    targets: torch.Tensor,
+    steps: int,
+    rng: np.random.Generator,
+) -> dict[str, float]:
+    """Fit the actor through the frozen, updated decoder to play `targets` again.
+
+    Returns the squared error of the played sequences before (`actor_drift`) and after the refit.
+    """
+    optimizer = torch.optim.Adam(actor.parameters(), lr=REFIT_LR)
+    with torch.no_grad():
+        drift = F.mse_loss(representation.decode_tensor(states, actor(states)), targets)
+    representation.model.requires_grad_(False)
+    loss = drift
+    try:
+        for _ in range(steps):
+            rows = torch.as_tensor(rng.integers(0, len(states), REFIT_BATCH), device=states.device)
+            decoded = representation.decode_tensor(states[rows], actor(states[rows]))
+            loss = F.mse_loss(decoded, targets[rows])
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+    finally:
+        representation.model.requires_grad_(True)
+    return {"actor_drift": float(drift), "actor_refit_loss": float(loss.detach())}
 
 
 def _episode(observations: np.ndarray, actions: np.ndarray) -> Episode:

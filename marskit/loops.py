@@ -16,7 +16,13 @@ import torch
 
 from marskit.checkpoint import load_state, save_state
 from marskit.evaluation import EvaluationResult, evaluate_sequences
-from marskit.latent_updates import OnlineRepresentation, pad_states
+from marskit.latent_updates import (
+    REFIT_STATES,
+    OnlineRepresentation,
+    pad_states,
+    played_sequences,
+    refit_actor,
+)
 from marskit.learners import DDPG, PPO, TD3, PPOStep, ReplayBuffer, RolloutBuffer, off_policy_fields
 from marskit.methods import to_box
 from marskit.policy import Policy
@@ -183,7 +189,18 @@ class Session:
         cfg = self.config
         # a rollout is always fresh: there is nothing to re-encode
         buffer = None if self.on_policy or not cfg.reencode else self.buffer
+        refit = cfg.actor_refit_steps > 0 and not self.on_policy and len(self.buffer) > 0
+        if refit:
+            rows = self.online.rng.integers(0, len(self.buffer), min(len(self.buffer), REFIT_STATES))
+            states = torch.as_tensor(self.buffer.data["obs"][rows], device=self.device)
+            targets = played_sequences(self.online.representation, self.learner.actor, states)
         metrics = self.online.update(cfg.representation_steps, self.online.trainer.config.batch_size, buffer)
+        if refit:
+            actor = self.learner.actor
+            metrics |= refit_actor(
+                self.online.representation, actor, states, targets, cfg.actor_refit_steps, self.online.rng
+            )
+            self.learner.target_actor.load_state_dict(actor.state_dict())
         self.run.log("representation", self.env_steps, metrics)
 
     # -- episodes, evaluation, logs ---------------------------------------------------------------

@@ -136,11 +136,14 @@ class Representation:
                 f"decode expects states (B, {self.obs_dim}) and latent actions "
                 f"(B, {self.latent_dim + 1}), got {tuple(s.shape)} and {tuple(latent.shape)}"
             )
+        return self._out(self.decode_tensor(s, latent), state, np.ndim(state) == 1)
+
+    def decode_tensor(self, state: Tensor, latent_action: Tensor) -> Tensor:
+        """`decode` on tensors (B, O) and (B, d1 + 1) with gradients, for training through the decoder."""
         m = self.model
-        latent = latent.clamp(-1.0, 1.0)
+        latent = latent_action.clamp(-1.0, 1.0)
         z = m.latent_centre + latent[:, :-1] * m.latent_half_width
-        actions = m.decode(z, s, (latent[:, -1] + 1) / 2)
-        return self._out(actions, state, np.ndim(state) == 1)
+        return m.decode(z, state, (latent[:, -1] + 1) / 2)
 
     def _tensor(self, value: np.ndarray | Tensor, ndim: int) -> Tensor:
         t = torch.as_tensor(value, dtype=torch.float32, device=self.device)

@@ -72,7 +72,7 @@ def test_policy_evaluation_matches_stepping_the_raw_env_by_hand() -> None:
 
 def test_interrupted_run_resumes_to_the_same_policy() -> None:
     ref = tiny_representation()
-    config = small_config(steps=3200, representation_updates=True)  # online updates resume too
+    config = small_config(steps=3200, representation_updates=True, actor_refit_steps=10)  # resume too
     full = finetune(ref, config, name="full", device="cpu")
 
     def interrupt(done: int, total: int, metrics: dict) -> None:
