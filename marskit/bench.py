@@ -6,6 +6,7 @@ Each run is one process (spawned, one torch thread); `workers` of them run at on
 from __future__ import annotations
 
 import multiprocessing as mp
+import re
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -33,6 +34,15 @@ class Job:
     overrides: dict[str, Any] = field(default_factory=dict)
 
 
+def representation_name(env_id: str, interval: int, policy: str, overrides: dict[str, Any]) -> str:
+    """hopper-c8[-DATA][-KEYVALUE...]: one artifact per pretraining variant, in [A-Za-z0-9._-]."""
+    source = policy.replace(":", "-").replace("/", "-")
+    data = "" if policy == "random" else f"-{source}"
+    # a list value such as [0, 100] becomes 0_100
+    parts = [f"{k}{re.sub(r'[^A-Za-z0-9.]+', '_', str(v)).strip('_')}" for k, v in sorted(overrides.items())]
+    return "-".join([f"{env_id.split('-')[0].lower()}-c{interval}{data}", *parts])
+
+
 def prepare_representation(
     env_id: str,
     interval: int,
@@ -51,9 +61,7 @@ def prepare_representation(
     dataset = f"{name}/{source}-100k-v0"
     if dataset not in list_datasets():
         collect(env_id, policy, steps=DATASET_STEPS, episodes=None, seed=0, dataset_id=dataset)
-    suffix = "-".join(f"{k}{v}" for k, v in sorted(overrides.items()))
-    data = "" if policy == "random" else f"-{source}"
-    rep_name = f"{name}-c{interval}{data}" + (f"-{suffix}" if suffix else "")
+    rep_name = representation_name(env_id, interval, policy, overrides)
     if ArtifactStore().versions(rep_name):
         return rep_name
     values = {"interval": interval, "steps": pretrain_steps, **overrides}

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 from marskit.bench import summary_table
 
 
@@ -28,3 +30,14 @@ def test_compare_refuses_bad_inputs_before_any_run(tmp_path) -> None:
     with pytest.raises(ArtifactError, match="no artifact named 'nope'"):
         compare("Hopper-v5", "constant:8", ["mars"], [0], 100, representation="nope", workers=1, out=tmp_path)
     assert not any(tmp_path.iterdir())
+
+
+def test_representation_names_are_valid_artifact_names_for_every_override() -> None:
+    from marskit.bench import representation_name
+
+    assert representation_name("Hopper-v5", 8, "random", {}) == "hopper-c8"
+    name = representation_name(
+        "Hopper-v5", 8, "bench-ideal-s0:v1", {"bound_percentiles": [0, 100], "use_scale": False}
+    )
+    assert name == "hopper-c8-bench-ideal-s0-v1-bound_percentiles0_100-use_scaleFalse"
+    assert re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}", name)
