@@ -63,7 +63,7 @@ class FinetuneConfig:
     representation_every: int = 10_000  # environment steps between representation updates
     representation_steps: int = 200  # sc-VAE gradient steps per update
     reencode: bool = True  # re-encode stored latent actions after each representation update
-    actor_refit_steps: int = 0  # actor steps after each update to keep playing its sequences (0: off)
+    actor_refit_steps: int = 0  # td3/ddpg: actor steps after each update to keep its sequences (0: off)
     td3: TD3Config = field(default_factory=TD3Config)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
@@ -88,6 +88,8 @@ class FinetuneConfig:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
         if self.learning_starts < 0 or self.representation_steps < 0 or self.actor_refit_steps < 0:
             raise ConfigError("learning_starts, representation_steps and actor_refit_steps must be >= 0")
+        if self.actor_refit_steps and self.algo == "ppo":
+            raise ConfigError("actor_refit_steps needs a deterministic actor: use algo td3 or ddpg")
         if not 0.0 < self.gamma <= 1.0:
             raise ConfigError(f"gamma must be in (0, 1], got {self.gamma}")
 

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
+from marskit.errors import ConfigError
 from marskit.finetune import finetune
 from marskit.latent_updates import played_sequences, refit_actor
 from marskit.learners.networks import Actor
@@ -49,3 +51,8 @@ def test_finetune_logs_the_drift_and_the_refit() -> None:
     config = small_config(representation_updates=True, actor_refit_steps=30)
     rows = finetune(ref, config, name="refit", device="cpu").run.read_log("representation")
     assert rows and all(float(r["actor_refit_loss"]) <= float(r["actor_drift"]) for r in rows)
+
+
+def test_refit_is_refused_for_ppo_whose_actor_is_stochastic() -> None:
+    with pytest.raises(ConfigError, match="actor_refit_steps needs a deterministic actor"):
+        small_config(algo="ppo", representation_updates=True, actor_refit_steps=10)
