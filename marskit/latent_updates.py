@@ -5,7 +5,9 @@ that the current policy actually plays (random-policy data shows the decoder onl
 random Hopper episodes last ~18 steps). After each update the latent bounds are refreshed and every
 stored latent action is re-encoded from its executed sequence, so that the critic's Q(s, a) keeps
 describing what was played under the new decoder. The actor can be refitted too (`refit_actor`),
-so that its latent actions keep decoding to the sequences it played before the update.
+so that its latent actions keep decoding to the sequences it played before the update. Measured on
+Hopper-v5 (docs/benchmarks.md, experiments 9 and 15): the re-encoding, not the actor's drift, made
+runs fall; with `reencode = false` the online updates stay stable.
 """
 
 from __future__ import annotations
