@@ -34,13 +34,21 @@ class Job:
     overrides: dict[str, Any] = field(default_factory=dict)
 
 
+def _env_name(env_id: str) -> str:
+    return env_id.split("-")[0].lower()
+
+
+def _data_source(policy: str) -> str:
+    """The collection policy as a name part: a policy ref names the data too."""
+    return policy.replace(":", "-").replace("/", "-")
+
+
 def representation_name(env_id: str, interval: int, policy: str, overrides: dict[str, Any]) -> str:
     """hopper-c8[-DATA][-KEYVALUE...]: one artifact per pretraining variant, in [A-Za-z0-9._-]."""
-    source = policy.replace(":", "-").replace("/", "-")
-    data = "" if policy == "random" else f"-{source}"
+    data = "" if policy == "random" else f"-{_data_source(policy)}"
     # a list value such as [0, 100] becomes 0_100
     parts = [f"{k}{re.sub(r'[^A-Za-z0-9.]+', '_', str(v)).strip('_')}" for k, v in sorted(overrides.items())]
-    return "-".join([f"{env_id.split('-')[0].lower()}-c{interval}{data}", *parts])
+    return "-".join([f"{_env_name(env_id)}-c{interval}{data}", *parts])
 
 
 def prepare_representation(
@@ -56,9 +64,7 @@ def prepare_representation(
     from marskit.representation import RepresentationConfig, pretrain
 
     overrides = overrides or {}
-    name = env_id.split("-")[0].lower()
-    source = policy.replace(":", "-").replace("/", "-")  # a policy ref names the data too
-    dataset = f"{name}/{source}-100k-v0"
+    dataset = f"{_env_name(env_id)}/{_data_source(policy)}-100k-v0"
     if dataset not in list_datasets():
         collect(env_id, policy, steps=DATASET_STEPS, episodes=None, seed=0, dataset_id=dataset)
     rep_name = representation_name(env_id, interval, policy, overrides)

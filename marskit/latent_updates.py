@@ -136,13 +136,12 @@ def refit_actor(
 ) -> dict[str, float]:
     """Fit the actor through the frozen, updated decoder to play `targets` again.
 
-    Returns the squared error of the played sequences before (`actor_drift`) and after the refit.
+    Returns the squared error of the played sequences on all `states`, before (`actor_drift`) and
+    after (`actor_refit_loss`) the refit.
     """
     optimizer = torch.optim.Adam(actor.parameters(), lr=REFIT_LR)
-    with torch.no_grad():
-        drift = F.mse_loss(representation.decode_tensor(states, actor(states)), targets)
+    drift = _played_error(representation, actor, states, targets)
     representation.model.requires_grad_(False)
-    loss = drift
     try:
         for _ in range(steps):
             rows = torch.as_tensor(rng.integers(0, len(states), REFIT_BATCH), device=states.device)
@@ -153,7 +152,13 @@ def refit_actor(
             optimizer.step()
     finally:
         representation.model.requires_grad_(True)
-    return {"actor_drift": float(drift), "actor_refit_loss": float(loss.detach())}
+    return {"actor_drift": drift, "actor_refit_loss": _played_error(representation, actor, states, targets)}
+
+
+def _played_error(
+    representation: Representation, actor: nn.Module, states: torch.Tensor, targets: torch.Tensor
+) -> float:
+    return float(F.mse_loss(played_sequences(representation, actor, states), targets))
 
 
 def _episode(observations: np.ndarray, actions: np.ndarray) -> Episode:

@@ -189,7 +189,7 @@ class Session:
         cfg = self.config
         # a rollout is always fresh: there is nothing to re-encode
         buffer = None if self.on_policy or not cfg.reencode else self.buffer
-        refit = cfg.actor_refit_steps > 0 and not self.on_policy and len(self.buffer) > 0
+        refit = cfg.actor_refit_steps > 0  # off-policy only (the config refuses PPO); the buffer has rows
         if refit:
             rows = self.online.rng.integers(0, len(self.buffer), min(len(self.buffer), REFIT_STATES))
             states = torch.as_tensor(self.buffer.data["obs"][rows], device=self.device)

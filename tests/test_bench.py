@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import re
-
 from marskit.bench import summary_table
 
 
@@ -33,6 +31,7 @@ def test_compare_refuses_bad_inputs_before_any_run(tmp_path) -> None:
 
 
 def test_representation_names_are_valid_artifact_names_for_every_override() -> None:
+    from marskit.artifacts.store import check_name
     from marskit.bench import representation_name
 
     assert representation_name("Hopper-v5", 8, "random", {}) == "hopper-c8"
@@ -40,4 +39,4 @@ def test_representation_names_are_valid_artifact_names_for_every_override() -> N
         "Hopper-v5", 8, "bench-ideal-s0:v1", {"bound_percentiles": [0, 100], "use_scale": False}
     )
     assert name == "hopper-c8-bench-ideal-s0-v1-bound_percentiles0_100-use_scaleFalse"
-    assert re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}", name)
+    check_name(name)  # raises on a name the artifact store refuses
