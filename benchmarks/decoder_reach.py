@@ -9,9 +9,9 @@ state moved higher, tilted and faster, as in a hop) it decodes 2,000 uniform lat
 reports the mean |a| of the decoded actions, the share of actions above 0.8 in magnitude (a hopping
 policy pushes near the bounds), and the spread of the decoded sequences over the latent actions
 (the std per action element, averaged: 0 = the latent no longer steers the decoder there).
-Below the table: the data's standard deviation of the height and the torso angle, the statistics
-the representation standardises its states with. Numbers of experiments 8, 11 and 13 in
-docs/benchmarks.md.
+Below the table: the data's standard deviation of the height and the torso angle (the statistics
+the representation standardises its states with) and the mean half width of the latent bounds.
+Numbers of experiments 8, 11 and 13 in docs/benchmarks.md.
 """
 
 from __future__ import annotations
@@ -43,7 +43,8 @@ def main() -> None:
     for ref in args.refs:
         rep = load_representation(ref, device="cpu")
         std = rep.model.state_std
-        spreads.append(f"{ref}: height {std[0]:.3f}, torso angle {std[1]:.3f}")
+        half = rep.model.latent_half_width.mean()
+        spreads.append(f"{ref}: height {std[0]:.3f}, torso angle {std[1]:.3f}; latent half width {half:.2f}")
         latents = np.random.default_rng(0).uniform(-1, 1, (SAMPLES, rep.latent_dim + 1)).astype(np.float32)
         for dz, dangle, dvel in PROBES:
             state = start.astype(np.float32).copy()
@@ -55,7 +56,10 @@ def main() -> None:
                 f"| {ref} | {dz}, {dangle}, {dvel} | {np.abs(actions).mean():.2f} "
                 f"| {(np.abs(actions) > 0.8).mean():.3f} | {actions.std(0).mean():.3f} |"
             )
-    print("\nstate std of the pretraining data (standardisation):\n" + "\n".join(spreads))
+    print(
+        "\nstate std of the pretraining data (standardisation), mean latent half width:\n"
+        + "\n".join(spreads)
+    )
 
 
 if __name__ == "__main__":
