@@ -20,4 +20,4 @@ app.command("bench")(report.bench)
 
 
 def main() -> None:
-    app()
+    raise SystemExit(app())

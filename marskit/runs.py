@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import secrets
+import threading
 from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
@@ -18,6 +19,18 @@ CHECKPOINT = "checkpoint"
 
 ProgressCallback = Callable[[int, int, dict[str, float]], None]
 """Called as `progress(done, total, latest_metrics)`; the CLI draws a progress bar from it."""
+
+_opened: list[Run] = []  # runs this process created or reopened, newest last
+
+
+def last_opened_run() -> Run | None:
+    """The run this process most recently created or reopened: after an interrupt, the one to resume."""
+    return _opened[-1] if _opened else None
+
+
+def forget_opened_runs() -> None:
+    """Start a new command with no run on record (several commands may share one process in tests)."""
+    _opened.clear()
 
 
 class Run:
@@ -41,7 +54,8 @@ class Run:
         (path / CONFIG).write_text(
             json.dumps({"stage": stage, "name": name, "config": config, **recorded}, indent=2)
         )
-        return cls(path)
+        _opened.append(cls(path))
+        return _opened[-1]
 
     @classmethod
     def open(cls, run: str | Path, stage: str) -> Run:
@@ -56,7 +70,8 @@ class Run:
             raise RunError(f"run {run!r} is a {recorded.get('stage')} run, not a {stage} run")
         if not (path / CHECKPOINT).is_dir():
             raise RunError(f"run {run!r} has no checkpoint yet; start it again instead of resuming")
-        return cls(path)
+        _opened.append(cls(path))
+        return _opened[-1]
 
     def recorded(self) -> dict[str, Any]:
         return json.loads((self.path / CONFIG).read_text())
@@ -91,10 +106,17 @@ class Run:
             kept = lines[:1] + [line for line in lines[1:] if int(line.split(",", 1)[0]) <= step]
             file.write_text("".join(kept))
 
-    def close(self) -> None:
+    def close(self, timeout: float = 10.0) -> None:
+        """Flush and close the tensorboard writer, waiting at most `timeout` seconds.
+
+        An interrupt that lands inside tensorboard's writer can leave its thread waiting forever;
+        the run's CSV logs and checkpoint do not depend on it, so a stuck close is given up.
+        """
         if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+            writer, self._writer = self._writer, None
+            closer = threading.Thread(target=writer.close, name="tensorboard-close", daemon=True)
+            closer.start()
+            closer.join(timeout)
 
     def _tensorboard(self) -> Any:
         if self._writer is None:

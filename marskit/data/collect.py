@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
-import queue
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,6 +23,7 @@ from marskit.data.episodes import Episode
 from marskit.data.policies import env_kwargs_for, make_policy
 from marskit.data.rollout import Budget, run_episodes
 from marskit.data.summary import DatasetSummary, summarize
+from marskit.data.workers import run_workers
 from marskit.data.writer import write_dataset
 from marskit.envs.make import describe_spaces, make_env
 from marskit.errors import ConfigError
@@ -87,18 +86,6 @@ def collect_worker(
         env.close()
 
 
-_worker_queue: Any = None
-
-
-def _init_pool(reports: Any) -> None:
-    global _worker_queue
-    _worker_queue = reports
-
-
-def _pool_worker(env_id: str, policy: str, budget: Budget, seed: int, worker: int) -> list[Episode]:
-    return collect_worker(env_id, policy, budget, seed, worker, _worker_queue)
-
-
 class _Progress:
     """Turns per-worker (steps, episodes) reports into throttled `progress(done, total, metrics)`."""
 
@@ -123,24 +110,13 @@ class _Progress:
 
 
 def _run_parallel(config: CollectConfig, shares: list[Budget], progress: _Progress) -> list[list[Episode]]:
+    """One worker process per share; they stop with this process (see marskit.data.workers)."""
     method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
     context = multiprocessing.get_context(method)
     if method == "forkserver":  # import mujoco and marskit once, then fork each worker from there
         context.set_forkserver_preload([__name__])
-    reports = context.Queue()
-    with ProcessPoolExecutor(
-        len(shares), mp_context=context, initializer=_init_pool, initargs=(reports,)
-    ) as pool:
-        futures = [
-            pool.submit(_pool_worker, config.env_id, config.policy, share, config.seed, w)
-            for w, share in enumerate(shares)
-        ]
-        while not all(f.done() for f in futures):
-            try:
-                progress(*reports.get(timeout=0.1))
-            except queue.Empty:
-                continue
-        return [f.result() for f in futures]  # re-raises a worker's error here
+    tasks = [(config.env_id, config.policy, share, config.seed, w) for w, share in enumerate(shares)]
+    return run_workers(context, collect_worker, tasks, lambda w, values: progress(w, *values))
 
 
 def collect(
