@@ -15,7 +15,16 @@ from marskit.data.workers import WorkerCrashed, run_workers
 from tests.data.helpers import hopper
 
 pytestmark = pytest.mark.slow
-PARALLEL_COLLECT = ("collect", "Hopper-v5", "--steps", "5000000", "--num-envs", "2", "--dataset-id", "sg/h-v0")
+PARALLEL_COLLECT = (
+    "collect",
+    "Hopper-v5",
+    "--steps",
+    "5000000",
+    "--num-envs",
+    "2",
+    "--dataset-id",
+    "s2/p-v0",
+)
 
 
 def start(*args: str) -> subprocess.Popen:
@@ -67,6 +76,7 @@ def stderr_line(process: subprocess.Popen) -> str:
 
 def running_workers(process: subprocess.Popen) -> set[int]:
     """The fork server and the two workers below a `collect --num-envs 2`, once they all run."""
+
     def started() -> bool:
         assert process.poll() is None, process.stderr.read()
         return len([p for p in descendants(process.pid) if alive(p)]) >= 4  # and the tracker
