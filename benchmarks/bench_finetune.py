@@ -52,7 +52,7 @@ def marskit_run(method: str, representation: str | None, steps: int, updates: bo
         checkpoint_every=10 * steps,
         eval_episodes=1,
         representation_updates=updates,
-        td3=TD3Config(batch_size=BATCH),
+        learner=TD3Config(batch_size=BATCH),
     )
     return finetune(representation, config, name=f"bench-{method}", device="cpu").env_steps_per_second
 

@@ -3,18 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 from rich.table import Table
 
-from marskit.config import load_config
+from marskit.config import field_help
 from marskit.envs import parse_schedule
 from marskit.evaluation import evaluate as evaluate_policy
-from marskit.finetune import FinetuneConfig, FinetuneResult, prepare_finetune, run_finetune
+from marskit.finetune import FinetuneConfig, FinetuneResult, finetune_config, prepare_finetune, run_finetune
 from marskit_cli.common import config_option, console, device_option, progress_bar, show_path
-
-SCHEDULE_HELP = "Interval schedule: constant:C, uniform:C_MAX, bernoulli:P:C_MAX or trace:FILE."
-STEPS_HELP = "Environment steps to train for (not decisions)."
 
 
 def _schedule(value: str | None) -> str | None:
@@ -32,12 +30,21 @@ def _positive(value: int | None) -> int | None:
     return value
 
 
-ENV = typer.Option(None, "--env", help="Environment id, e.g. Hopper-v5.")
-ALGO = typer.Option(None, "--algo", help="Learner: td3, ddpg or ppo.")
-STEPS = typer.Option(None, "--steps", help=STEPS_HELP, callback=_positive)
-SEED = typer.Option(None, "--seed", help="Seed of networks, exploration, episodes, schedule.")
-REWARD_FORM = typer.Option(None, "--reward-form", help="sum (paper: gamma per decision) or smdp (gamma^k).")
-RESUME = typer.Option(None, "--resume", help="Continue an interrupted run (its RUN id).")
+def option(field: str, *flags: str, **kwargs: Any) -> Any:
+    """A command-line option for a FinetuneConfig field, with the field's own help text."""
+    return typer.Option(
+        None, *flags, help=field_help(FinetuneConfig, field) + kwargs.pop("extra", ""), **kwargs
+    )
+
+
+ENV = option("env_id", "--env")
+ALGO = option("algo", "--algo")
+STEPS = option("steps", "--steps", callback=_positive)
+SEED = option("seed", "--seed")
+REWARD_FORM = option("reward_form", "--reward-form")
+RESUME = typer.Option(
+    None, "--resume", help="Continue an interrupted run: its RUN id alone (it keeps its own settings)."
+)
 
 
 def finetune(
@@ -46,14 +53,12 @@ def finetune(
     ),
     env: str = ENV,
     algo: str = ALGO,
-    schedule: str = typer.Option(None, "--schedule", help=SCHEDULE_HELP, callback=_schedule),
+    schedule: str = option("schedule", "--schedule", callback=_schedule),
     steps: int = STEPS,
     seed: int = SEED,
     reward_form: str = REWARD_FORM,
-    representation_updates: bool = typer.Option(
-        None,
-        "--representation-updates/--no-representation-updates",
-        help="Keep training the sc-VAE on played windows (Algorithm 1; off by default, see docs).",
+    representation_updates: bool = option(
+        "representation_updates", "--representation-updates/--no-representation-updates"
     ),
     name: str = typer.Option(None, "--name", help="Name of the policy artifact (default: mars-ENV)."),
     resume: str = RESUME,
@@ -73,17 +78,14 @@ def finetune(
         "representation_updates": representation_updates,
         "method": "mars",
     }
-    cfg = load_config(FinetuneConfig, config, options)
-    _train(representation, cfg, name or f"mars-{cfg.env_id.lower()}", device, resume)
+    _train(representation, finetune_config(config, options, resume), name, device, resume)
 
 
 def baseline(
     method: str = typer.Argument(..., help="ideal (TD3 observing every step), frameskip or advance."),
     env: str = ENV,
     algo: str = ALGO,
-    schedule: str = typer.Option(
-        None, "--schedule", help=SCHEDULE_HELP + " Not for ideal.", callback=_schedule
-    ),
+    schedule: str = option("schedule", "--schedule", callback=_schedule, extra=" Not for ideal."),
     steps: int = STEPS,
     seed: int = SEED,
     reward_form: str = REWARD_FORM,
@@ -106,16 +108,15 @@ def baseline(
         "reward_form": reward_form,
         "method": method,
     }
-    cfg = load_config(FinetuneConfig, config, options)
-    _train(None, cfg, name or f"{method}-{cfg.env_id.lower()}", device, resume)
+    _train(None, finetune_config(config, options, resume), name, device, resume)
 
 
 def _train(
-    representation: str | None, cfg: FinetuneConfig, name: str, device: str, resume: str | None
+    representation: str | None, cfg: FinetuneConfig, name: str | None, device: str, resume: str | None
 ) -> None:
-    session = prepare_finetune(representation, cfg, name=name, device=device, resume=resume)
-    with progress_bar(f"{session.config.method}-{session.config.algo}", unit="env steps") as progress:
-        result = run_finetune(session, progress)
+    loop = prepare_finetune(representation, cfg, name=name, device=device, resume=resume)
+    with progress_bar(f"{loop.config.method}-{loop.config.algo}", unit="env steps") as progress:
+        result = run_finetune(loop, progress)
     _report(result)
 
 
@@ -133,7 +134,10 @@ def evaluate(
     ref: str = typer.Argument(..., help="Policy ref (NAME, NAME:vK, or a folder)."),
     episodes: int = typer.Option(10, "--episodes", help="Episodes to run.", callback=_positive),
     schedule: str = typer.Option(
-        None, "--schedule", help=SCHEDULE_HELP + " Default: the training one.", callback=_schedule
+        None,
+        "--schedule",
+        help=field_help(FinetuneConfig, "schedule") + " Default: the training one.",
+        callback=_schedule,
     ),
     seed: int = typer.Option(10_000, "--seed", help="Episode i resets with seed SEED + i."),
     device: str = device_option(),

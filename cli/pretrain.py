@@ -9,16 +9,17 @@ import click
 import typer
 from rich.table import Table
 
-from marskit.config import config_from_dict, load_config
 from marskit.device import resolve_device
 from marskit.errors import ConfigError
-from marskit.representation import RepresentationConfig, pretrain, recorded_config
+from marskit.representation import pretrain, pretrain_config
 from marskit_cli.common import config_option, console, device_option, progress_bar
 
 
 def pretrain_command(
-    dataset: str = typer.Argument(..., help="Dataset id (see `marskit datasets list`) or folder."),
-    name: str = typer.Option(..., "--name", help="Artifact name; each training makes NAME:vK+1."),
+    dataset: str | None = typer.Argument(
+        None, help="Dataset id (see `marskit datasets list`) or folder; not needed with --resume."
+    ),
+    name: str | None = typer.Option(None, "--name", help="Artifact name; each training makes NAME:vK+1."),
     interval: int | None = typer.Option(None, "--interval", min=1, help="c: actions per window."),
     latent_dim: int | None = typer.Option(None, "--latent-dim", min=1, help="Latent size d1."),
     steps: int | None = typer.Option(None, "--steps", min=0, help="Gradient steps."),
@@ -34,7 +35,9 @@ def pretrain_command(
     no_dynamics: bool = typer.Option(False, "--no-dynamics", help="No dynamics head or loss."),
     config_file: Path | None = config_option(),
     device: str = device_option(),
-    resume: str | None = typer.Option(None, "--resume", help="Continue this interrupted run."),
+    resume: str | None = typer.Option(
+        None, "--resume", help="Continue an interrupted run: its RUN id alone (it keeps its own settings)."
+    ),
 ) -> None:
     """Pretrain the sc-VAE (MARS stage 1) and save a representation artifact."""
     overrides: dict[str, Any] = {
@@ -54,7 +57,7 @@ def pretrain_command(
     }
     try:
         resolve_device(device)
-        config = _config(config_file, overrides, resume)
+        config = pretrain_config(config_file, overrides, resume)
     except ConfigError as exc:
         raise click.UsageError(str(exc)) from None
     with progress_bar("pretrain") as progress:
@@ -67,12 +70,3 @@ def pretrain_command(
         if isinstance(value, float):
             table.add_row(key, f"{value:.4g}")
     console.print(table)
-
-
-def _config(file: Path | None, overrides: dict[str, Any], resume: str | None) -> RepresentationConfig:
-    """The config file and options, or on --resume the run's recorded config with the options."""
-    if resume is None:
-        return load_config(RepresentationConfig, file, overrides)
-    values = recorded_config(resume)
-    values.update({k: v for k, v in overrides.items() if v is not None})
-    return config_from_dict(RepresentationConfig, values, source=f"run {resume}")

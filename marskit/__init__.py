@@ -1,7 +1,5 @@
 """marskit: reinforcement learning under fragmentary interaction with MARS action representations."""
 
-__version__ = "0.1.0"
-
 from marskit.artifacts import Artifact, ArtifactStore
 from marskit.data.collect import collect
 from marskit.data.store import open_dataset
@@ -26,14 +24,14 @@ from marskit.errors import (
     RunError,
 )
 from marskit.evaluation import EvaluationResult, evaluate
-from marskit.finetune import FinetuneConfig, finetune
-from marskit.policy import Policy, load_policy
+from marskit.finetune import FinetuneConfig, Policy, finetune, load_policy
 from marskit.representation import (
     Representation,
     RepresentationConfig,
     load_representation,
     pretrain,
 )
+from marskit.version import __version__
 
 __all__ = [
     "AdvanceDecisionEnv",

@@ -1,6 +1,9 @@
 """Frozen-dataclass configs: read from TOML, overridden by command-line options, written to JSON.
 
 Every stage has one config dataclass; the same object is stored in the run folder and the artifact.
+A field's help text lives once, in its metadata (`setting`), and the command line reads it from there.
+Every stage merges its settings by one rule (`resolve_config`): defaults < TOML file < command line,
+and a resumed run keeps its recorded values, refusing any file or option that would change them.
 """
 
 from __future__ import annotations
@@ -15,6 +18,22 @@ from typing import Any, TypeVar
 from marskit.errors import ConfigError
 
 T = TypeVar("T")
+HELP = "help"
+
+
+def setting(default: Any = dataclasses.MISSING, help: str = "", **kwargs: Any) -> Any:
+    """A config field with its help text (shown by `--help` and the docs), e.g.
+    `steps: int = setting(300_000, "environment steps to train for")`."""
+    return dataclasses.field(default=default, metadata={HELP: help}, **kwargs)
+
+
+def field_help(cls: type, name: str) -> str:
+    """The help text of field `name` of config class `cls`, with its default."""
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        if f.name == name:
+            text = f.metadata.get(HELP, "")
+            return text[:1].upper() + text[1:] + ("" if text.endswith(".") else ".")
+    raise KeyError(f"{cls.__name__} has no field {name!r}")
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:
@@ -47,6 +66,50 @@ def load_config(cls: type[T], file: Path | None = None, overrides: dict[str, Any
         if value is not None:
             values[key] = value
     return config_from_dict(cls, values, source=str(file) if file else "config")
+
+
+def resolve_config(
+    cls: type[T],
+    file: Path | None = None,
+    overrides: dict[str, Any] | None = None,
+    recorded: dict[str, Any] | None = None,
+    source: str = "run",
+) -> T:
+    """The stage's config by the one merge rule: defaults < TOML `file` < non-None `overrides`.
+
+    With `recorded` (the values a run was started with, to resume it) those values are kept, and any
+    file or option that gives another value is refused: a resumed run ends as it would have.
+    """
+    if recorded is None:
+        return load_config(cls, file, overrides)
+    given = read_toml(file) if file is not None else {}
+    given.update({k: v for k, v in (overrides or {}).items() if v is not None})
+    changed = sorted(key for key, value in given.items() if _differs(value, recorded.get(key)))
+    if changed:
+        shown = ", ".join(f"{k}={recorded.get(k)!r}" for k in changed)
+        raise ConfigError(f"{source} was started with {shown}; resume it without options that change them")
+    return config_from_dict(cls, recorded, source=source)
+
+
+def _differs(given: Any, recorded: Any) -> bool:
+    """Whether a given value changes a recorded one (a table only by the keys it gives)."""
+    given, recorded = _comparable(given), _comparable(recorded)
+    if isinstance(given, dict) and isinstance(recorded, dict):
+        return any(_differs(v, recorded.get(k)) for k, v in given.items())
+    return given != recorded
+
+
+def _comparable(value: Any) -> Any:
+    """Values as they look in JSON (tuples as lists, dataclasses as tables), for comparisons."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        value = dataclasses.asdict(value)
+    if isinstance(value, dict):
+        return {k: _comparable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_comparable(v) for v in value]
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    return value
 
 
 def read_toml(file: Path) -> dict[str, Any]:

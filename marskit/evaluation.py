@@ -83,7 +83,7 @@ def evaluate(
     device: str = "cpu",
 ) -> EvaluationResult:
     """Evaluate a policy artifact; `schedule` defaults to the one it was trained under."""
-    from marskit.policy import load_policy
+    from marskit.finetune.policy import load_policy
 
     policy = load_policy(ref, device=resolve_device(device))
     spec = schedule or policy.schedule or "constant:1"

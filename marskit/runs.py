@@ -15,6 +15,7 @@ from marskit.home import ensure_writable, runs_root
 
 CONFIG = "config.json"
 CHECKPOINT = "checkpoint"
+RESULT = "result.json"
 
 ProgressCallback = Callable[[int, int, dict[str, float]], None]
 """Called as `progress(done, total, latest_metrics)`; the CLI draws a progress bar from it."""
@@ -54,12 +55,19 @@ class Run:
         recorded = json.loads((path / CONFIG).read_text())
         if recorded.get("stage") != stage:
             raise RunError(f"run {run!r} is a {recorded.get('stage')} run, not a {stage} run")
+        if (path / RESULT).is_file():
+            artifact = json.loads((path / RESULT).read_text()).get("artifact")
+            raise RunError(f"run {path.name} has finished; it made {artifact}: nothing to resume")
         if not (path / CHECKPOINT).is_dir():
-            raise RunError(f"run {run!r} has no checkpoint yet; start it again instead of resuming")
+            raise RunError(f"run {path.name} stopped before its first checkpoint: nothing can be resumed")
         return cls(path)
 
     def recorded(self) -> dict[str, Any]:
         return json.loads((self.path / CONFIG).read_text())
+
+    def finish(self, artifact_ref: str) -> None:
+        """Mark the run finished: it made `artifact_ref`, and resuming it is refused from now on."""
+        (self.path / RESULT).write_text(json.dumps({"artifact": artifact_ref}))
 
     @property
     def checkpoint(self) -> Path:

@@ -19,7 +19,7 @@ eval_episodes = 1
 checkpoint_every = 800
 representation_every = 800
 representation_steps = 20
-[td3]
+[learner]
 batch_size = 32
 hidden = [32, 32]
 """
@@ -86,7 +86,8 @@ def test_pipeline_through_the_cli(tmp_path: Path) -> None:
     assert "policy pol:v1" in out
     policy = ArtifactStore().load("pol")
     assert policy.manifest["config"]["steps"] == 2400 and policy.manifest["config"]["seed"] == 1
-    assert policy.manifest["config"]["td3"]["hidden"] == [32, 32]
+    assert policy.manifest["config"]["learner"]["hidden"] == [32, 32]
+    assert "td3" not in policy.manifest["config"] and "ppo" not in policy.manifest["config"]
     out = invoke("evaluate", "pol", "--episodes", "2", "--schedule", "uniform:10")
     assert "return mean" in out
     out = invoke("artifacts", "lineage", "pol")

@@ -91,7 +91,7 @@ def test_run_logs_csv_and_truncates_on_resume() -> None:
     run.truncate_logs(2)
     assert [row["loss"] for row in run.read_log("train")] == [1.0, 0.5]
     assert any((run.path / "tensorboard").iterdir())
-    with pytest.raises(RunError, match="no checkpoint yet"):
+    with pytest.raises(RunError, match="before its first checkpoint"):
         Run.open(run.id, "pretrain")
     with pytest.raises(RunError, match="not a finetune run"):
         save_state(run.checkpoint, {"x": torch.zeros(1)})

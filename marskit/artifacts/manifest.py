@@ -26,7 +26,7 @@ def build_manifest(
     environment: dict[str, Any],
     parents: list[dict[str, Any]],
 ) -> dict[str, Any]:
-    from marskit import __version__
+    from marskit.version import __version__
 
     files = {p.name: sha256_file(p) for p in sorted(folder.iterdir()) if p.name != MANIFEST}
     manifest = {

@@ -18,7 +18,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from marskit import __version__
 from marskit.artifacts.hashing import folder_fingerprint
 from marskit.data import ids
 from marskit.data.episodes import Episode
@@ -29,6 +28,7 @@ from marskit.data.writer import write_dataset
 from marskit.envs.make import describe_spaces, make_env
 from marskit.errors import ConfigError
 from marskit.runs import ProgressCallback
+from marskit.version import __version__
 
 log = logging.getLogger(__name__)
 

@@ -8,6 +8,7 @@ reset so that a step costs an index, not a sampling call.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import colorednoise
@@ -104,18 +105,15 @@ class SequencePolicy:
         return self._queue.popleft()
 
 
-def load_sequence_policy(ref: str, space: gym.spaces.Box) -> SequencePolicy:
-    """A policy artifact by ref (name, name:vK or folder), played open-loop."""
-    from marskit.policy import load_policy  # imported here: it pulls in the learners and torch
+SequencePolicyLoader = Callable[[str, gym.spaces.Box], CollectionPolicy]
+_loaders: list[SequencePolicyLoader] = []
 
-    policy = load_policy(ref)
-    act_dim = policy.environment.get("act_dim", space.shape[0])
-    if act_dim != space.shape[0]:
-        raise DatasetError(
-            f"policy {policy.ref} acts in {policy.environment.get('id')} ({act_dim} actions), "
-            f"not in an environment with {space.shape[0]}"
-        )
-    return SequencePolicy(policy, space)
+
+def register_policy_loader(loader: SequencePolicyLoader) -> None:
+    """Let `make_policy` resolve specs it does not know (the finetune stage registers policy artifacts),
+    so that this layer collects with trained policies without depending on the layers that make them."""
+    if loader not in _loaders:
+        _loaders.append(loader)
 
 
 def episode_block(env: gym.Env) -> int:
@@ -148,4 +146,8 @@ def make_policy(spec: str, env: gym.Env, rng: np.random.Generator) -> Collection
         from marskit.data.waypoint import WaypointPolicy
 
         return WaypointPolicy(env, rng)
-    return load_sequence_policy(spec, space)
+    if not _loaders:
+        raise DatasetError(
+            f"policy {spec!r} is not random, colored:BETA or waypoint (import marskit for refs)"
+        )
+    return _loaders[-1](spec, space)

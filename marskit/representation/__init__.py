@@ -2,7 +2,7 @@
 
 from marskit.representation.config import RepresentationConfig
 from marskit.representation.model import ModelConfig, ScVAE
-from marskit.representation.pretrain import pretrain, pretrain_episodes, recorded_config
+from marskit.representation.pretrain import pretrain, pretrain_config, pretrain_episodes
 from marskit.representation.representation import Representation, load_representation
 from marskit.representation.trainer import RepresentationTrainer, set_statistics
 
@@ -14,7 +14,7 @@ __all__ = [
     "ScVAE",
     "load_representation",
     "pretrain",
+    "pretrain_config",
     "pretrain_episodes",
-    "recorded_config",
     "set_statistics",
 ]

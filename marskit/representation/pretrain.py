@@ -20,10 +20,10 @@ import numpy as np
 from marskit.artifacts import Artifact, ArtifactStore
 from marskit.artifacts.store import check_name
 from marskit.checkpoint import load_state, save_state
-from marskit.config import config_to_dict
+from marskit.config import config_from_dict, config_to_dict, resolve_config
 from marskit.data.episodes import Episode
 from marskit.data.windows import Windows, make_windows
-from marskit.errors import RunError
+from marskit.errors import ConfigError, RunError
 from marskit.representation.config import RepresentationConfig
 from marskit.representation.model import ModelConfig
 from marskit.representation.representation import Representation
@@ -37,28 +37,60 @@ PROGRESS_EVERY = 50
 
 
 def pretrain(
-    dataset: str | Path,
-    config: RepresentationConfig,
+    dataset: str | Path | None,
+    config: RepresentationConfig | None = None,
     *,
-    name: str,
+    name: str | None = None,
     device: str = "auto",
     progress: ProgressCallback | None = None,
     resume: str | Path | None = None,
 ) -> Artifact:
-    """Pretrain an sc-VAE on the dataset `dataset` (id or path) and save it as `name:vK`."""
+    """Pretrain an sc-VAE on the dataset `dataset` (id or path) and save it as `name:vK`.
+
+    A resumed run needs only its id: it keeps its config and name, and trains on the dataset it
+    started with (refused if that dataset changed since).
+    """
     from marskit.data.store import open_dataset
 
+    if resume is not None:
+        run = Run.open(resume, STAGE)
+        recorded = run.recorded()
+        config = config or config_from_dict(RepresentationConfig, recorded["config"], f"run {run.id}")
+        if name is not None and name != recorded["name"]:
+            raise ConfigError(f"run {run.id} makes the artifact {recorded['name']!r}, not {name!r}")
+        name, dataset = recorded["name"], _recorded_dataset(run, dataset)
+    if dataset is None or name is None:
+        raise ConfigError("pretraining needs a dataset and a --name (or --resume RUN)")
     loaded = open_dataset(dataset)
     return pretrain_episodes(
         loaded.episodes,
         loaded.environment,
         [loaded.parent],
-        config,
+        config or RepresentationConfig(),
         name=name,
         device=device,
         progress=progress,
         resume=resume,
     )
+
+
+def pretrain_config(
+    file: Path | None = None, overrides: dict[str, Any] | None = None, resume: str | Path | None = None
+) -> RepresentationConfig:
+    """The config by the one merge rule: defaults < TOML < options; a resumed run keeps its own."""
+    recorded = Run.open(resume, STAGE).recorded()["config"] if resume is not None else None
+    return resolve_config(RepresentationConfig, file, overrides, recorded, source=f"run {resume}")
+
+
+def _recorded_parents(run: Run) -> list[dict[str, Any]]:
+    return json.loads((run.path / PARENTS).read_text())
+
+
+def _recorded_dataset(run: Run, given: str | Path | None) -> str:
+    parent = _recorded_parents(run)[0]
+    if given is not None and str(given) != parent["id"]:
+        raise ConfigError(f"run {run.id} trains on {parent['id']}, not {given}; resume without DATASET")
+    return str(parent["id"])
 
 
 def pretrain_episodes(
@@ -100,7 +132,7 @@ def pretrain_episodes(
         run.close()
     trainer.refresh_bounds(windows)
     metrics["run_id"] = run.id
-    return representation.save(
+    artifact = representation.save(
         name,
         config=config_to_dict(config),
         metrics=metrics,
@@ -108,11 +140,8 @@ def pretrain_episodes(
         environment=environment,
         store=store,
     )
-
-
-def recorded_config(run: str | Path) -> dict[str, Any]:
-    """The config values a pretraining run was started with (to resume it)."""
-    return dict(Run.open(run, STAGE).recorded()["config"])
+    run.finish(artifact.ref)
+    return artifact
 
 
 def _open_run(
@@ -124,15 +153,9 @@ def _open_run(
         (run.path / PARENTS).write_text(json.dumps(parents, indent=2))
         return run
     run = Run.open(resume, STAGE)
-    recorded = run.recorded()["config"]
-    changed = sorted(k for k in set(values) | set(recorded) if values.get(k) != recorded.get(k))
-    if changed:
-        raise RunError(
-            f"run {run.id} was started with other values of {', '.join(changed)}; "
-            "resume it with the same config"
-        )
-    if (run.path / PARENTS).is_file() and json.loads((run.path / PARENTS).read_text()) != parents:
-        raise RunError(f"run {run.id} was trained on another dataset; resume it on the same one")
+    resolve_config(RepresentationConfig, None, values, run.recorded()["config"], f"run {run.id}")
+    if _recorded_parents(run) != parents:
+        raise RunError(f"the dataset changed since run {run.id} started on it; start a new run")
     return run
 
 

@@ -29,9 +29,14 @@ def small_config(**overrides) -> FinetuneConfig:
         checkpoint_every=800,
         representation_every=800,
         representation_steps=20,
-        td3=TD3Config(batch_size=32, **SMALL_NETS),
-        ddpg=DDPGConfig(batch_size=32, **SMALL_NETS),
-        ppo=PPOConfig(n_steps=64, minibatch_size=32, n_epochs=2, **SMALL_NETS),
     )
     values.update(overrides)
+    values.setdefault("learner", SMALL_LEARNERS[values.get("algo", "td3")])
     return FinetuneConfig(**values)
+
+
+SMALL_LEARNERS = {
+    "td3": TD3Config(batch_size=32, **SMALL_NETS),
+    "ddpg": DDPGConfig(batch_size=32, **SMALL_NETS),
+    "ppo": PPOConfig(n_steps=64, minibatch_size=32, n_epochs=2, **SMALL_NETS),
+}

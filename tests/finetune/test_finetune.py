@@ -7,11 +7,11 @@ import pytest
 import torch
 
 from marskit.artifacts import ArtifactStore
-from marskit.errors import CompatibilityError, RunError
+from marskit.errors import CompatibilityError, ConfigError, RunError
 from marskit.evaluation import evaluate
-from marskit.finetune import finetune
-from marskit.loops import Session
-from marskit.policy import load_policy
+from marskit.finetune import finetune, load_policy
+from marskit.finetune.loop import decision_reward
+from marskit.representation import RepresentationConfig, pretrain
 from tests.finetune.helpers import small_config, tiny_representation
 
 
@@ -72,7 +72,7 @@ def test_policy_evaluation_matches_stepping_the_raw_env_by_hand() -> None:
 
 def test_interrupted_run_resumes_to_the_same_policy() -> None:
     ref = tiny_representation()
-    config = small_config(steps=3200, representation_updates=True, actor_refit_steps=10)  # resume too
+    config = small_config(steps=3200, representation_updates=True)  # resume the online updates too
     full = finetune(ref, config, name="full", device="cpu")
 
     def interrupt(done: int, total: int, metrics: dict) -> None:
@@ -82,7 +82,7 @@ def test_interrupted_run_resumes_to_the_same_policy() -> None:
     with pytest.raises(RunError, match="continue with --resume") as caught:
         finetune(ref, config, name="part", device="cpu", progress=interrupt)
     run_id = str(caught.value).rsplit(" ", 1)[-1]
-    resumed = finetune(None, config, name="ignored", device="cpu", resume=run_id)
+    resumed = finetune(None, device="cpu", resume=run_id)  # the run id alone suffices
     assert resumed.artifact.name == "part"
     a, b = full.artifact.tensors(), resumed.artifact.tensors()
     assert a.keys() == b.keys()
@@ -106,12 +106,10 @@ def test_misfit_representation_is_refused_before_training() -> None:
     [("sum", 1.0 + 2.0 + 3.0, 0.9), ("smdp", 1.0 + 0.9 * 2.0 + 0.81 * 3.0, 0.9**3)],
 )
 def test_decision_reward_forms(form: str, expected_reward: float, expected_discount: float) -> None:
-    session = Session.__new__(Session)
-    session.config = small_config(gamma=0.9, reward_form=form)
-    reward, discount = session._decision_reward(np.array([1.0, 2.0, 3.0]), 3, terminated=False)
+    reward, discount = decision_reward(np.array([1.0, 2.0, 3.0]), 3, False, 0.9, form)
     assert reward == pytest.approx(expected_reward)
     assert discount == pytest.approx(expected_discount)
-    assert session._decision_reward(np.array([1.0]), 1, terminated=True)[1] == 0.0
+    assert decision_reward(np.array([1.0]), 1, True, 0.9, form)[1] == 0.0
 
 
 def test_policy_artifact_acts_with_json_and_safetensors_alone() -> None:
@@ -137,3 +135,38 @@ def test_policy_artifact_acts_with_json_and_safetensors_alone() -> None:
     low, high = np.array(config["action_low"]), np.array(config["action_high"])
     expected = np.repeat((low + (x + 1) / 2 * (high - low))[None], config["sequence_length"], axis=0)
     np.testing.assert_allclose(load_policy("fs").act(obs), expected, rtol=1e-5, atol=1e-6)
+
+
+def _interrupted_run(ref: str | None, config, name: str) -> str:
+    def interrupt(done: int, total: int, metrics: dict) -> None:
+        raise KeyboardInterrupt
+
+    with pytest.raises(RunError, match="continue with --resume") as caught:
+        finetune(ref, config, name=name, device="cpu", progress=interrupt)
+    return str(caught.value).rsplit(" ", 1)[-1]
+
+
+def test_resume_refuses_changed_settings_and_a_finished_run() -> None:
+    config = small_config(method="frameskip", steps=800, eval_every=800)
+    run_id = _interrupted_run(None, config, "fs")
+    with pytest.raises(ConfigError, match=r"started with steps=800"):
+        finetune(None, config.replace(steps=1600), device="cpu", resume=run_id)
+    with pytest.raises(ConfigError, match="makes the artifact 'fs'"):
+        finetune(None, name="other", device="cpu", resume=run_id)
+    assert finetune(None, config, device="cpu", resume=run_id).artifact.ref == "fs:v1"  # same values: fine
+    with pytest.raises(RunError, match="has finished; it made fs:v1"):
+        finetune(None, device="cpu", resume=run_id)
+    assert ArtifactStore().versions("fs") == [1]
+
+
+def test_resume_keeps_the_representation_version_it_started_with() -> None:
+    ref = tiny_representation()
+    run_id = _interrupted_run(ref, small_config(), "mars")
+    small = RepresentationConfig(hidden=32, steps=10, batch_size=64, eval_interval=10, checkpoint_interval=10)
+    pretrain("test/hopper-random-v0", small, name="rep", device="cpu")  # rep:v2: the run keeps rep:v1
+    loop_rep = finetune(None, device="cpu", resume=run_id).artifact.manifest["parents"][0]
+    assert loop_rep["ref"] == "rep:v1"
+    run_id = _interrupted_run("rep:v1", small_config(), "mars")
+    (ArtifactStore().resolve("rep:v1") / "manifest.json").unlink()
+    with pytest.raises(RunError, match="started with rep:v1, which cannot be loaded now"):
+        finetune(None, device="cpu", resume=run_id)

@@ -55,16 +55,33 @@ def test_pretrain_prints_the_ref_run_and_metrics(dataset: str, tmp_path) -> None
     assert load_representation("hop").obs_dim == 11
 
 
-def test_resume_from_the_command_line(dataset: str) -> None:
-    first = _invoke("pretrain", dataset, *TINY, "--name", "hop", "--device", "cpu")
-    assert first.exit_code == 0, first.output
-    (run,) = [p.name for p in runs_root().iterdir()]
-    again = _invoke("pretrain", dataset, "--name", "hop", "--resume", run, "--device", "cpu")
+def test_resume_from_the_command_line(dataset: str, tmp_path) -> None:
+    """The run id alone resumes an interrupted run to the weights of an uninterrupted one; a changed
+    option and a finished run are refused."""
+    from marskit.errors import RunError
+    from marskit.representation import pretrain, pretrain_config
+
+    toml = tmp_path / "rep.toml"
+    toml.write_text("eval_interval = 10\ncheckpoint_interval = 10\n")
+    assert _invoke("pretrain", dataset, *TINY, "--name", "full", "--config", str(toml)).exit_code == 0
+    values = dict(interval=4, latent_dim=3, hidden=32, steps=40, seed=1)
+    config = pretrain_config(toml, values)
+
+    def interrupt(done: int, total: int, metrics: dict) -> None:
+        if done >= 25:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        pretrain(dataset, config, name="hop", device="cpu", progress=interrupt)
+    (run,) = [p.name for p in runs_root().iterdir() if "-hop-" in p.name]
+    other = _invoke("pretrain", "--resume", run, "--steps", "80")
+    assert other.exit_code != 0 and "steps=40" in other.output
+    again = _invoke("pretrain", "--resume", run, "--device", "cpu")
     assert again.exit_code == 0, again.output
-    first_weights, resumed = (ArtifactStore().load(f"hop:v{k}").tensors() for k in (1, 2))
-    assert all(torch.equal(first_weights[k], resumed[k]) for k in first_weights)
-    other = _invoke("pretrain", dataset, "--name", "hop", "--resume", run, "--steps", "80")
-    assert other.exit_code == 1 and "steps" in other.output
+    full, resumed = (ArtifactStore().load(name).tensors() for name in ("full", "hop"))
+    assert all(torch.equal(full[k], resumed[k]) for k in full)
+    with pytest.raises(RunError, match="has finished; it made hop:v1"):
+        pretrain(None, resume=run)
 
 
 @pytest.mark.parametrize(

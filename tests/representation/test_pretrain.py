@@ -39,7 +39,7 @@ def test_artifact_records_config_parents_and_validation_metrics() -> None:
     assert manifest["environment"] == synthetic_environment()
     for key in ("loss", "reconstruction", "zeta", "kl", "dynamics", "relative_error"):
         assert math.isfinite(manifest["metrics"][f"validation/{key}"])
-    run = Run.open(manifest["metrics"]["run_id"], "pretrain")
+    run = Run(runs_root() / manifest["metrics"]["run_id"])
     assert run.recorded()["config"] == manifest["config"]
     assert [row["step"] for row in run.read_log("train")] == [10, 20, 30, 40]
     assert set(run.read_log("validation")[0]) >= {"step", "loss", "kl", "relative_error"}
@@ -75,7 +75,7 @@ def test_resume_refuses_another_config() -> None:
     with pytest.raises(KeyboardInterrupt):
         _pretrain(tiny_config(eval_interval=20), progress=interrupt)
     (run_folder,) = list(runs_root().iterdir())
-    with pytest.raises(RunError, match="no checkpoint"):
+    with pytest.raises(RunError, match="stopped before its first checkpoint: nothing can be resumed"):
         _pretrain(tiny_config(eval_interval=20), resume=run_folder.name)
     with pytest.raises(RunError, match="no run"):
         _pretrain(tiny_config(), resume="pretrain-missing")

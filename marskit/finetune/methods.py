@@ -8,7 +8,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -22,9 +22,7 @@ from marskit.envs import (
     parse_schedule,
 )
 from marskit.errors import ConfigError
-
-Method = Literal["mars", "ideal", "frameskip", "advance"]
-METHODS: tuple[str, ...] = ("mars", "ideal", "frameskip", "advance")
+from marskit.finetune.config import METHODS
 
 
 def build_env(method: str, env_id: str, schedule: str | None, representation: Any = None) -> gym.Env:

@@ -10,13 +10,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
 from torch import nn
 
 from marskit.artifacts import Artifact, ArtifactStore
+from marskit.data.policies import SequencePolicy, register_policy_loader
+from marskit.errors import DatasetError
+from marskit.finetune.methods import to_box
 from marskit.learners.networks import actor_from_tensors
-from marskit.methods import to_box
 from marskit.representation import Representation
 
 ACTOR = "actor."
@@ -108,3 +111,18 @@ def load_policy(ref: str | Path, device: torch.device | str = "cpu") -> Policy:
 
 def _prefixed(tensors: dict[str, torch.Tensor], prefix: str) -> dict[str, torch.Tensor]:
     return {k[len(prefix) :]: v for k, v in tensors.items() if k.startswith(prefix)}
+
+
+def sequence_policy(ref: str, space: gym.spaces.Box) -> SequencePolicy:
+    """A policy artifact by ref, played open loop, as a collection policy (`marskit collect --policy REF`)."""
+    policy = load_policy(ref)
+    act_dim = policy.environment.get("act_dim", space.shape[0])
+    if act_dim != space.shape[0]:
+        raise DatasetError(
+            f"policy {policy.ref} acts in {policy.environment.get('id')} ({act_dim} actions), "
+            f"not in an environment with {space.shape[0]}"
+        )
+    return SequencePolicy(policy, space)
+
+
+register_policy_loader(sequence_policy)
