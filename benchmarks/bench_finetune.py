@@ -97,7 +97,7 @@ def main() -> None:
         "marskit MARS-TD3, constant:8, no representation updates": marskit_run(
             "mars", rep, args.steps, False
         ),
-        "marskit MARS-TD3, constant:8 (default: representation updates)": marskit_run(
+        "marskit MARS-TD3, constant:8, with representation updates": marskit_run(
             "mars", rep, args.steps, True
         ),
     }

@@ -8,7 +8,7 @@ from typing import Any
 import click
 import typer
 
-from marskit.config import config_from_dict, read_toml
+from marskit.core.config import config_from_dict, read_toml
 from marskit.data.collect import CollectConfig, check_collect, collect_from_config
 from marskit.data.policies import REF_HELP
 from marskit.errors import ConfigError

@@ -18,7 +18,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-from marskit.runs import ProgressCallback
+from marskit.core.runs import ProgressCallback
 
 console = Console()
 err_console = Console(stderr=True)

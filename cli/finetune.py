@@ -8,7 +8,7 @@ from typing import Any
 import typer
 from rich.table import Table
 
-from marskit.config import field_help
+from marskit.core.config import field_help
 from marskit.envs import parse_schedule
 from marskit.evaluation import evaluate as evaluate_policy
 from marskit.finetune import FinetuneConfig, FinetuneResult, finetune_config, prepare_finetune, run_finetune

@@ -9,7 +9,7 @@ import click
 import typer
 from rich.table import Table
 
-from marskit.device import resolve_device
+from marskit.core.device import resolve_device
 from marskit.errors import ConfigError
 from marskit.representation import pretrain, pretrain_config
 from marskit_cli.common import config_option, console, device_option, progress_bar

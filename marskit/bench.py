@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from marskit.artifacts import ArtifactStore
-from marskit.config import load_config
+from marskit.core.config import load_config
 from marskit.envs import parse_schedule
 from marskit.plots import plot_runs
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from marskit.device import resolve_device
+from marskit.core.device import resolve_device
 from marskit.envs import FragmentaryInteraction, make_env, parse_schedule
 
 SequencePolicy = Callable[[np.ndarray], np.ndarray]

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from marskit.artifacts import ArtifactStore
+from marskit.core.home import runs_root
+from marskit.core.runs import Run
 from marskit.errors import ArtifactError, RunError
-from marskit.home import runs_root
-from marskit.runs import Run
 
 
 @dataclass(frozen=True)

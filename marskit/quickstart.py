@@ -9,16 +9,16 @@ from pathlib import Path
 from typing import Any
 
 from marskit.artifacts import Artifact, ArtifactStore
+from marskit.core.home import marskit_home
+from marskit.core.runs import ProgressCallback
 from marskit.data.collect import collect
 from marskit.data.ids import next_free_id
 from marskit.data.store import list_datasets
 from marskit.envs import parse_schedule
 from marskit.evaluation import EvaluationResult, evaluate
 from marskit.finetune import FinetuneConfig, finetune
-from marskit.home import marskit_home
 from marskit.plots import plot_runs
 from marskit.representation import RepresentationConfig, pretrain
-from marskit.runs import ProgressCallback
 
 Stage = Callable[[str, str], AbstractContextManager[ProgressCallback]]
 """Opens a progress display for one stage: `stage(description, unit)`."""

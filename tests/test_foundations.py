@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-from marskit.checkpoint import load_state, save_state
-from marskit.config import config_to_dict, load_config
+from marskit.core.checkpoint import load_state, save_state
+from marskit.core.config import config_to_dict, load_config
+from marskit.core.runs import Run
 from marskit.errors import ConfigError, RunError
-from marskit.runs import Run
 
 
 @dataclass(frozen=True)

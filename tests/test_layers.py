@@ -1,6 +1,7 @@
 """The layers of the package, checked on its import graph (imports inside functions count too).
 
-- `learners/` and `envs/` import nothing of marskit but `errors` (and their own package);
+- `core/` (the foundations), `learners/` and `envs/` import nothing of marskit but `errors` (and their
+  own package);
 - `data/` never reaches `representation`, `learners` or `finetune`; `artifacts/` reaches no model,
   environment or dataset code;
 - no module imports the package root or the CLI, and no two modules import each other in a cycle.
@@ -14,7 +15,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "marskit"
-ONLY_ERRORS = ("marskit.learners", "marskit.envs")
+ONLY_ERRORS = ("marskit.learners", "marskit.envs", "marskit.core")
 NEVER_REACHES = {
     "marskit.data": ("marskit.representation", "marskit.learners", "marskit.finetune"),
     "marskit.artifacts": (
@@ -107,7 +108,10 @@ def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
 @pytest.mark.parametrize(
     ("files", "expected"),
     [
-        ({"envs/a.py": "from marskit.runs import Run\n", "runs.py": ""}, "envs.a imports marskit.runs"),
+        (
+            {"envs/a.py": "from marskit.core.runs import Run\n", "runs.py": ""},
+            "envs.a imports marskit.core.runs",
+        ),
         ({"learners/a.py": "def f():\n    from marskit.representation import m\n"}, "imports marskit.repr"),
         (
             {"data/a.py": "import marskit.bridge\n", "bridge.py": "from marskit.finetune import p\n"},

@@ -24,9 +24,9 @@ from marskit.artifacts.manifest import (
     read_manifest,
     verify_files,
 )
-from marskit.atomic import staging_dir
+from marskit.core.atomic import staging_dir
+from marskit.core.home import artifacts_root, ensure_writable
 from marskit.errors import ArtifactError
-from marskit.home import artifacts_root, ensure_writable
 
 MODEL = "model.safetensors"
 CONFIG = "config.json"

@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from marskit.artifacts.hashing import folder_fingerprint
+from marskit.core.runs import ProgressCallback
 from marskit.data import ids
 from marskit.data.episodes import Episode
 from marskit.data.policies import env_kwargs_for, make_policy
@@ -27,7 +28,6 @@ from marskit.data.summary import DatasetSummary, summarize
 from marskit.data.writer import write_dataset
 from marskit.envs.make import describe_spaces, make_env
 from marskit.errors import ConfigError
-from marskit.runs import ProgressCallback
 from marskit.version import __version__
 
 log = logging.getLogger(__name__)

@@ -22,7 +22,7 @@ import minari
 import numpy as np
 from minari.namespace import create_namespace, list_local_namespaces
 
-from marskit.atomic import staging_dir
+from marskit.core.atomic import staging_dir
 from marskit.data import ids
 from marskit.data.episodes import Episode
 from marskit.errors import DatasetError

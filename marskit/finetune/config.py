@@ -6,7 +6,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from marskit.config import config_from_dict, setting
+from marskit.core.config import config_from_dict, setting
 from marskit.errors import ConfigError
 from marskit.learners import LEARNERS, learner_spec
 

@@ -16,7 +16,9 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from marskit.checkpoint import load_state, save_state
+from marskit.core.checkpoint import load_state, save_state
+from marskit.core.runs import ProgressCallback, Run
+from marskit.core.seeds import RunSeeds
 from marskit.evaluation import EvaluationResult, evaluate_sequences
 from marskit.finetune.config import FinetuneConfig
 from marskit.finetune.methods import to_box
@@ -24,8 +26,6 @@ from marskit.finetune.online import OnlineRepresentation
 from marskit.finetune.policy import Policy
 from marskit.learners import DriverSettings, Transition, learner_spec
 from marskit.representation import Representation
-from marskit.runs import ProgressCallback, Run
-from marskit.seeds import RunSeeds
 
 RECENT_STATES = 256  # decision states kept for the decoded-action statistics of train.csv
 COUNTERS = (

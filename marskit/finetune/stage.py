@@ -15,9 +15,11 @@ import torch
 
 from marskit.artifacts import Artifact, ArtifactStore
 from marskit.artifacts.store import check_name
-from marskit.config import config_from_dict, config_to_dict, resolve_config
+from marskit.core.config import config_from_dict, config_to_dict, resolve_config
+from marskit.core.device import resolve_device
+from marskit.core.runs import ProgressCallback, Run
+from marskit.core.seeds import RunSeeds
 from marskit.data.store import open_dataset
-from marskit.device import resolve_device
 from marskit.envs import describe_spaces, make_env, parse_schedule
 from marskit.errors import ConfigError, DatasetError, RunError
 from marskit.evaluation import EvaluationResult
@@ -32,8 +34,6 @@ from marskit.representation import (
     RepresentationTrainer,
     load_representation,
 )
-from marskit.runs import ProgressCallback, Run
-from marskit.seeds import RunSeeds
 
 log = logging.getLogger(__name__)
 STAGE = "finetune"

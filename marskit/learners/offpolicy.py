@@ -110,7 +110,7 @@ class OffPolicyLearner:
         return actor_from_tensors(dict(tensors), device)
 
     def state(self) -> dict[str, Any]:
-        """Networks, targets, optimisers, RNG states and counters, for `marskit.checkpoint`."""
+        """Networks, targets, optimisers, RNG states and counters, for `marskit.core.checkpoint`."""
         return {
             "actor": clone_tree(self.actor.state_dict()),
             "critic": clone_tree(self.critic.state_dict()),

@@ -178,7 +178,7 @@ class PPO:
         return actor_from_tensors(dict(tensors), device)
 
     def state(self) -> dict[str, Any]:
-        """Networks, optimiser, RNG states and the update counter, for `marskit.checkpoint`."""
+        """Networks, optimiser, RNG states and the update counter, for `marskit.core.checkpoint`."""
         return {
             "actor": clone_tree(self.actor.state_dict()),
             "value_net": clone_tree(self.value_net.state_dict()),

@@ -19,8 +19,9 @@ import numpy as np
 
 from marskit.artifacts import Artifact, ArtifactStore
 from marskit.artifacts.store import check_name
-from marskit.checkpoint import load_state, save_state
-from marskit.config import config_from_dict, config_to_dict, resolve_config
+from marskit.core.checkpoint import load_state, save_state
+from marskit.core.config import config_from_dict, config_to_dict, resolve_config
+from marskit.core.runs import ProgressCallback, Run
 from marskit.data.episodes import Episode
 from marskit.data.windows import Windows, make_windows
 from marskit.errors import ConfigError, RunError
@@ -28,7 +29,6 @@ from marskit.representation.config import RepresentationConfig
 from marskit.representation.model import ModelConfig
 from marskit.representation.representation import Representation
 from marskit.representation.trainer import RepresentationTrainer, set_statistics
-from marskit.runs import ProgressCallback, Run
 
 log = logging.getLogger(__name__)
 STAGE = "pretrain"

@@ -8,8 +8,8 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from marskit.core.device import resolve_device
 from marskit.data.windows import WindowBatch, Windows
-from marskit.device import resolve_device
 from marskit.representation.config import RepresentationConfig
 from marskit.representation.losses import TERMS, loss_terms, total_loss
 from marskit.representation.representation import Representation

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import torch
 
-from marskit.checkpoint import load_state, save_state
+from marskit.core.checkpoint import load_state, save_state
 from marskit.errors import CompatibilityError
 from marskit.learners import LEARNERS, Driver, DriverSettings, LearnerSpec, Transition
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from marskit.checkpoint import load_state, save_state
+from marskit.core.checkpoint import load_state, save_state
 from marskit.errors import CompatibilityError, ConfigError
 from marskit.learners import ReplayBuffer, off_policy_fields
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from marskit.config import config_from_dict
+from marskit.core.config import config_from_dict
 from marskit.errors import ConfigError
 from marskit.learners import DDPG, TD3, DDPGConfig, PPOConfig, TD3Config, gae
 from marskit.learners.networks import Critic

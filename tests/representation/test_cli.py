@@ -7,7 +7,7 @@ import torch
 from typer.testing import CliRunner
 
 from marskit.artifacts import ArtifactStore
-from marskit.home import runs_root
+from marskit.core.home import runs_root
 from marskit.representation import load_representation
 
 pytest.importorskip("marskit.data.collect")

@@ -9,11 +9,11 @@ import pytest
 import torch
 
 from marskit.artifacts import ArtifactStore
-from marskit.config import config_to_dict
+from marskit.core.config import config_to_dict
+from marskit.core.home import runs_root
+from marskit.core.runs import Run
 from marskit.errors import ConfigError, DatasetError, RunError
-from marskit.home import runs_root
 from marskit.representation import RepresentationConfig, load_representation, pretrain_episodes
-from marskit.runs import Run
 
 from .helpers import PARENT, synthetic_environment, synthetic_episodes, tiny_config
 

@@ -15,7 +15,7 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
-from marskit.atomic import replace_dir, staging_dir
+from marskit.core.atomic import replace_dir, staging_dir
 from marskit.errors import RunError
 
 TENSORS = "state.safetensors"

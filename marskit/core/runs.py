@@ -10,8 +10,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from marskit.core.home import ensure_writable, runs_root
 from marskit.errors import RunError
-from marskit.home import ensure_writable, runs_root
 
 CONFIG = "config.json"
 CHECKPOINT = "checkpoint"
