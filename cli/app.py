@@ -23,9 +23,9 @@ import typer
 from typer.core import TyperGroup
 from typer.models import ArgumentInfo
 
-from marskit import __version__
+from marskit.core.runs import forget_opened_runs, last_opened_run
 from marskit.errors import ConfigError, MarskitError
-from marskit.runs import forget_opened_runs, last_opened_run
+from marskit.version import __version__
 
 USAGE, ERROR = 2, 1
 
@@ -63,7 +63,7 @@ def _install_handlers() -> dict[int, Any]:
     return previous
 
 
-def outcome(exc: BaseException, argv: list[str]) -> tuple[int, str]:
+def outcome(exc: BaseException, argv: list[str], group: click.Group | None = None) -> tuple[int, str]:
     """The exit code and the one line for a failure: the rule every command follows."""
     interrupt = exc if isinstance(exc, KeyboardInterrupt) else exc.__context__
     if isinstance(exc, click.Abort | KeyboardInterrupt) or (
@@ -71,7 +71,9 @@ def outcome(exc: BaseException, argv: list[str]) -> tuple[int, str]:
     ):
         # A stage may turn the interrupt into its own error (finetune does): still an interrupt.
         terminated = isinstance(interrupt, Terminated)
-        return (143 if terminated else 130), interrupted_line("SIGTERM" if terminated else "SIGINT", argv)
+        return (143 if terminated else 130), interrupted_line(
+            "SIGTERM" if terminated else "SIGINT", argv, group
+        )
     if isinstance(exc, click.UsageError):
         hint = f" (see '{exc.ctx.command_path} --help')" if exc.ctx else ""
         return USAGE, f"marskit: usage error: {exc.format_message()}{hint}"
@@ -82,30 +84,31 @@ def outcome(exc: BaseException, argv: list[str]) -> tuple[int, str]:
     return ERROR, f"marskit: unexpected {type(exc).__name__}: {exc} (rerun with --debug for the traceback)"
 
 
-def interrupted_line(signal_name: str, argv: list[str]) -> str:
+def interrupted_line(signal_name: str, argv: list[str], group: click.Group | None = None) -> str:
     """What an interrupt kept, and the command that continues where there is one."""
     run = last_opened_run()
     if run is None:
         kept = "nothing was saved and nothing half-written was left"
     elif run.checkpoint.is_dir():
-        kept = f"run {run.id} keeps its last checkpoint; continue with: {resume_command(argv, run.id)}"
+        kept = f"run {run.id} keeps its last checkpoint; continue with: {resume_command(argv, run.id, group)}"
     else:
         kept = f"run {run.id} had no checkpoint yet, so nothing can be resumed: start the command again"
     return f"marskit: interrupted by {signal_name}; {kept}"
 
 
-def resume_command(argv: list[str], run_id: str) -> str:
-    """The same command line with `--resume RUN` (replacing any --resume it had)."""
-    kept: list[str] = []
-    skip = False
-    for arg in argv:
-        if skip:
-            skip = False
-        elif arg == "--resume":
-            skip = True
-        elif not arg.startswith("--resume="):
-            kept.append(arg)
-    return shlex.join(["marskit", *kept, "--resume", run_id])
+def resume_command(argv: list[str], run_id: str, group: click.Group | None = None) -> str:
+    """`marskit [root options] COMMAND [its required arguments] --resume RUN`: a run id suffices."""
+    at = next((i for i, arg in enumerate(argv) if group is not None and arg in group.commands), None)
+    if group is None or at is None:
+        return shlex.join(["marskit", *argv, "--resume", run_id])
+    command = group.commands[argv[at]]
+    required = [p for p in command.params if isinstance(p, click.Argument) and p.required]
+    try:
+        params = command.make_context(argv[at], argv[at + 1 :], resilient_parsing=True).params
+    except click.ClickException:
+        params = {}
+    values = [str(params[p.name]) for p in required if p.name and params.get(p.name) is not None]
+    return shlex.join(["marskit", *argv[: at + 1], *values, "--resume", run_id])
 
 
 def _commands(group: click.Group) -> Iterator[click.Command]:
@@ -157,7 +160,7 @@ class MarskitGroup(TyperGroup):
         except BaseException as exc:
             if debug and isinstance(exc, Exception) and not isinstance(exc, click.ClickException):
                 traceback.print_exc()
-            code, line = outcome(exc, argv)
+            code, line = outcome(exc, argv, self)
             click.echo(line, err=True)
             sys.exit(code)
         finally:

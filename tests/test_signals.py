@@ -114,7 +114,7 @@ def test_sigint_stops_pretrain_with_130_and_the_command_that_resumes(isolated_ho
     line = stderr_line(process)
     assert line == (
         f"marskit: interrupted by SIGINT; run {run} keeps its last checkpoint; continue with: "
-        f"marskit {' '.join(args)} --config {config} --resume {run}"
+        f"marskit pretrain --resume {run}"
     )
     assert not list((isolated_home / "marskit-home").glob("artifacts/**/*.safetensors"))
 
