@@ -1,4 +1,4 @@
-"""`marskit artifacts list | show REF | lineage REF`."""
+"""`marskit artifacts list | verify [REF] | show REF | lineage REF`."""
 
 from __future__ import annotations
 
@@ -6,10 +6,13 @@ import json
 from typing import Any
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from marskit.artifacts import ArtifactStore
+from marskit.artifacts.verify import Checked, require_healthy, survey
 from marskit_cli.common import console
+from marskit_cli.output import emit_json, json_option
 
 REF_HELP = "NAME, NAME:latest, NAME:vK or an artifact folder."
 app = typer.Typer(
@@ -18,37 +21,66 @@ app = typer.Typer(
 
 
 @app.command("list")
-def list_artifacts() -> None:
-    """Every artifact version: name, kind, environment, created, headline metric."""
-    artifacts = ArtifactStore().list()
-    if not artifacts:
+def list_artifacts(as_json: bool = json_option()) -> None:
+    """Every artifact version with its status (ok, or corrupt: why): name, kind, environment, created."""
+    checked = survey()
+    if as_json:
+        emit_json([c.as_record() for c in checked])
+        return
+    if not checked:
         console.print("no artifacts yet (they appear after `marskit pretrain` or `marskit finetune`)")
         return
-    table = Table("ref", "kind", "environment", "created", "parents")
-    for artifact in artifacts:
-        parents = ", ".join(p.get("ref") or p.get("id", "?") for p in artifact.manifest["parents"])
+    console.print(checked_table(checked))
+
+
+def checked_table(checked: list[Checked]) -> Table:
+    table = Table("ref", "kind", "environment", "created", "parents", "status")
+    for record in (c.as_record() for c in checked):
+        status = record["status"]
         table.add_row(
-            artifact.ref,
-            artifact.kind,
-            artifact.manifest["environment"].get("id", ""),
-            artifact.manifest["created"],
-            parents,
+            record["ref"],
+            record["kind"] or "?",
+            record["environment"] or "",
+            record["created"] or "",
+            ", ".join(str(p) for p in record["parents"]),
+            status if status == "ok" else f"[red]{escape(status)}[/red]",
         )
-    console.print(table)
+    return table
+
+
+@app.command("verify")
+def verify(
+    ref: str | None = typer.Argument(None, help=REF_HELP + " Default: every artifact."),
+    as_json: bool = json_option(),
+) -> None:
+    """Check every file hash of one artifact, or of all; exit 1 if any version is corrupt."""
+    checked = survey(ref=ref)
+    if as_json:
+        emit_json([c.as_record() for c in checked])
+    elif checked:
+        console.print(checked_table(checked))
+    require_healthy(checked)
 
 
 @app.command("show")
-def show(ref: str = typer.Argument(..., help=REF_HELP)) -> None:
-    """The verified manifest of one artifact, as JSON."""
+def show(ref: str = typer.Argument(..., help=REF_HELP), as_json: bool = json_option()) -> None:
+    """The verified manifest of one artifact, as JSON (with --json, nothing but the JSON)."""
     artifact = ArtifactStore().load(ref)
+    if as_json:
+        emit_json({"ref": artifact.ref, "path": str(artifact.path), "manifest": artifact.manifest})
+        return
     console.print(f"[bold]{artifact.ref}[/bold] ({artifact.kind}) at {artifact.path}")
     console.print_json(json.dumps(artifact.manifest))
 
 
 @app.command("lineage")
-def lineage(ref: str = typer.Argument(..., help=REF_HELP)) -> None:
+def lineage(ref: str = typer.Argument(..., help=REF_HELP), as_json: bool = json_option()) -> None:
     """Walk the parents from an artifact down to the dataset it was trained on."""
-    print_lineage(ArtifactStore().lineage(ref))
+    chain = ArtifactStore().lineage(ref)
+    if as_json:
+        emit_json(chain)
+        return
+    print_lineage(chain)
 
 
 def print_lineage(chain: list[dict[str, Any]]) -> None:

@@ -24,7 +24,7 @@ from marskit.artifacts.manifest import (
     read_manifest,
     verify_files,
 )
-from marskit.core.atomic import staging_dir
+from marskit.core.atomic import respect_umask, staging_dir
 from marskit.core.home import artifacts_root, ensure_writable
 from marskit.errors import ArtifactError
 
@@ -110,6 +110,7 @@ class ArtifactStore:
                     parents=parents or [],
                 )
                 (tmp / MANIFEST).write_bytes(manifest_bytes(manifest))
+                respect_umask(tmp)
                 try:
                     os.rename(tmp, folder / f"v{version}")
                     break

@@ -6,11 +6,15 @@ import os
 import tempfile
 from pathlib import Path
 
-from marskit.errors import MarskitError
+from marskit.errors import ConfigError, MarskitError
 
 
 def marskit_home() -> Path:
-    return Path(os.environ.get("MARSKIT_HOME", Path.home() / ".marskit")).expanduser()
+    """The store's folder; one that exists as something other than a folder is refused, not hidden."""
+    home = Path(os.environ.get("MARSKIT_HOME", Path.home() / ".marskit")).expanduser()
+    if home.exists() and not home.is_dir():
+        raise ConfigError(f"MARSKIT_HOME={home} is not a folder; point MARSKIT_HOME at a folder")
+    return home
 
 
 def artifacts_root() -> Path:

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import re
+import tempfile
 from pathlib import Path
 
 from minari.storage.datasets_root_dir import get_dataset_path
 
-from marskit.errors import DatasetError
+from marskit.errors import ConfigError, DatasetError
 
 # Minari's own grammar, with the version made mandatory: an id without one cannot be loaded back.
 _ID = re.compile(r"^(?:(?P<namespace>[-_\w][-_\w/]*[-_\w]+)/)?(?P<name>[-_\w]+?)-v(?P<version>\d+)$")
@@ -15,7 +17,31 @@ _ID = re.compile(r"^(?:(?P<namespace>[-_\w][-_\w/]*[-_\w]+)/)?(?P<name>[-_\w]+?)
 
 def store_root() -> Path:
     """Minari's store: MINARI_DATASETS_PATH, or ~/.minari/datasets (created if missing)."""
-    return get_dataset_path()
+    configured = os.environ.get("MINARI_DATASETS_PATH")
+    if configured and Path(configured).expanduser().exists() and not Path(configured).expanduser().is_dir():
+        raise ConfigError(
+            f"MINARI_DATASETS_PATH={configured} is not a folder; point it at a folder for datasets"
+        )
+    try:
+        return get_dataset_path()
+    except OSError as exc:
+        raise DatasetError(
+            f"Minari's store cannot be created ({exc}); set MINARI_DATASETS_PATH to a writable folder"
+        ) from None
+
+
+def require_writable_store() -> Path:
+    """Fail before any collecting or importing when the store cannot take a new dataset."""
+    root = store_root()
+    try:
+        with tempfile.NamedTemporaryFile(dir=root, prefix=".write-test-"):
+            pass
+    except OSError as exc:
+        raise DatasetError(
+            f"Minari's store {root} is not writable ({exc.strerror}); set MINARI_DATASETS_PATH to a "
+            "writable folder"
+        ) from None
+    return root
 
 
 def parse_id(dataset_id: str) -> tuple[str | None, str, int]:
@@ -49,8 +75,10 @@ def next_free_id(dataset_id: str) -> str:
 
 
 def require_free(dataset_id: str) -> None:
-    """Datasets are immutable: refuse an id that exists and name the next free one."""
+    """Datasets are immutable: refuse an id that exists and name the next free one (or a store that
+    cannot take it)."""
     parse_id(dataset_id)
+    require_writable_store()
     if dataset_folder(dataset_id).exists():
         raise DatasetError(
             f"dataset {dataset_id} already exists and is never overwritten; "

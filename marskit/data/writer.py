@@ -22,7 +22,7 @@ import minari
 import numpy as np
 from minari.namespace import create_namespace, list_local_namespaces
 
-from marskit.core.atomic import staging_dir
+from marskit.core.atomic import respect_umask, staging_dir
 from marskit.data import ids
 from marskit.data.episodes import Episode
 from marskit.errors import DatasetError
@@ -124,6 +124,7 @@ def write_dataset(
             create_namespace(namespace)
         final = ids.dataset_folder(dataset_id)
         final.parent.mkdir(parents=True, exist_ok=True)
+        respect_umask(staged / dataset_id)
         try:
             os.rename(staged / dataset_id, final)
         except OSError:
