@@ -19,8 +19,9 @@ from rich.progress import (
 )
 
 from marskit.core.runs import ProgressCallback
+from marskit_cli.output import FullWidthWhenPiped
 
-console = Console()
+console = FullWidthWhenPiped()
 err_console = Console(stderr=True)
 
 CONFIG_HELP = "TOML file with this stage's config fields; options given on the command line win."

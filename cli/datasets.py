@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import typer
 from rich.table import Table
 
 from marskit.data.d4rl import import_d4rl
-from marskit.data.ids import store_root
+from marskit.data.ids import dataset_folder, store_root
 from marskit.data.store import dataset_summary, download_dataset, list_datasets, resolve
 from marskit.data.summary import DEFAULT_INTERVAL, DatasetSummary
 from marskit.errors import DatasetError
 from marskit_cli.common import console
+from marskit_cli.output import emit_json, json_option
 
 app = typer.Typer(help="List, inspect, download and import Minari datasets.", no_args_is_help=True)
 _BAR = 40
@@ -49,9 +51,12 @@ def render_summary(summary: DatasetSummary) -> None:
 
 
 @app.command("list")
-def list_command() -> None:
+def list_command(as_json: bool = json_option()) -> None:
     """Datasets in Minari's local store (MINARI_DATASETS_PATH)."""
     found = list_datasets()
+    if as_json:
+        emit_json([{"id": i, "path": str(dataset_folder(i))} for i in found])
+        return
     if not found:
         console.print(f"no datasets in {store_root()} (make one with `marskit collect`)")
         return
@@ -64,6 +69,7 @@ def show(
     dataset: str = typer.Argument(..., help="Dataset id in the Minari store, or a dataset folder."),
     interval: int = typer.Option(DEFAULT_INTERVAL, "--interval", min=1, help="c for the eta histogram."),
     download: bool = typer.Option(False, "--download", help="Download it through Minari if missing."),
+    as_json: bool = json_option(),
 ) -> None:
     """Episodes, steps, spaces, returns, fingerprint and the eta histogram of a dataset."""
     if download:
@@ -71,7 +77,11 @@ def show(
             resolve(dataset)
         except DatasetError:
             download_dataset(dataset)
-    render_summary(dataset_summary(dataset, interval))
+    summary = dataset_summary(dataset, interval)
+    if as_json:
+        emit_json(dataclasses.asdict(summary))
+        return
+    render_summary(summary)
 
 
 @app.command("download")
