@@ -12,6 +12,7 @@ from marskit.data.d4rl import import_d4rl
 from marskit.data.ids import dataset_folder, store_root
 from marskit.data.store import dataset_summary, download_dataset, list_datasets, resolve
 from marskit.data.summary import DEFAULT_INTERVAL, DatasetSummary
+from marskit.envs.schedules import MAX_INTERVAL
 from marskit.errors import DatasetError
 from marskit_cli.common import console
 from marskit_cli.output import emit_json, json_option
@@ -67,7 +68,9 @@ def list_command(as_json: bool = json_option()) -> None:
 @app.command("show")
 def show(
     dataset: str = typer.Argument(..., help="Dataset id in the Minari store, or a dataset folder."),
-    interval: int = typer.Option(DEFAULT_INTERVAL, "--interval", min=1, help="c for the eta histogram."),
+    interval: int = typer.Option(
+        DEFAULT_INTERVAL, "--interval", min=1, max=MAX_INTERVAL, help="c for the eta histogram."
+    ),
     download: bool = typer.Option(False, "--download", help="Download it through Minari if missing."),
     as_json: bool = json_option(),
 ) -> None:
@@ -95,6 +98,9 @@ def import_command(
     file: Path = typer.Argument(..., exists=True, dir_okay=False, help="A legacy D4RL .hdf5 file."),
     env: str | None = typer.Option(None, "--env", help="The matching gymnasium id, e.g. Hopper-v5."),
     dataset_id: str = typer.Option(..., "--dataset-id", help="New Minari id namespace/name-vN."),
+    clip_actions: bool = typer.Option(
+        False, "--clip-actions", help="Clip actions outside the env's bounds (else refused); recorded."
+    ),
 ) -> None:
     """Split a D4RL file into episodes at terminals/timeouts and write it as a Minari dataset."""
-    render_summary(import_d4rl(file, env, dataset_id))
+    render_summary(import_d4rl(file, env, dataset_id, clip_actions=clip_actions))

@@ -11,7 +11,7 @@ import numpy as np
 from marskit.artifacts import ArtifactStore
 from marskit.core.home import runs_root
 from marskit.core.runs import Run
-from marskit.errors import ArtifactError, RunError
+from marskit.errors import ArtifactError, ConfigError, RunError
 
 
 @dataclass(frozen=True)
@@ -103,8 +103,20 @@ def plot_curves(found: list[Curve], title: str, out: Path) -> Path:
     return out
 
 
+def check_out(out: Path) -> Path:
+    """Refuse an output path that cannot become a file, before any run is read."""
+    out = Path(out)
+    if out.is_dir():
+        raise ConfigError(f"--out {out} is a folder; give the path of a .png file to write")
+    blocked = next((p for p in out.parents if p.exists() and not p.is_dir()), None)
+    if blocked is not None:
+        raise ConfigError(f"--out {out} cannot be written: {blocked} is a file, not a folder")
+    return out
+
+
 def plot_runs(refs: list[str], out: Path) -> Path:
     """`marskit plot`: learning curves of runs or policies, titled with env and schedule."""
+    out = check_out(out)
     runs = [open_run(ref) for ref in refs]
     configs = [run.recorded()["config"] for run in runs]
     envs = sorted({c["env_id"] for c in configs})

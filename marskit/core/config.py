@@ -120,6 +120,12 @@ def read_toml(file: Path) -> dict[str, Any]:
         raise ConfigError(f"config file {file} does not exist") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {file} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"config file {file} is not UTF-8 text (byte {exc.start}); TOML files must be UTF-8: re-save it"
+        ) from None
+    except IsADirectoryError:
+        raise ConfigError(f"config file {file} is a folder, not a TOML file") from None
 
 
 def _coerce(hint: Any, value: Any, where: str) -> Any:

@@ -20,7 +20,7 @@ from marskit.artifacts.hashing import folder_fingerprint
 from marskit.core.runs import ProgressCallback
 from marskit.data import ids
 from marskit.data.episodes import Episode
-from marskit.data.policies import env_kwargs_for, make_policy
+from marskit.data.policies import check_policy_fits, env_kwargs_for, make_policy
 from marskit.data.rollout import Budget, run_episodes
 from marskit.data.summary import DatasetSummary, summarize
 from marskit.data.workers import run_workers
@@ -139,6 +139,7 @@ def collect(
 def check_collect(config: CollectConfig) -> gym.Env:
     """Fail fast on a taken id, an unknown env or a bad policy; returns the env, ready to describe."""
     ids.require_free(config.dataset_id)
+    check_policy_fits(config.policy, config.env_id)
     env = make_env(config.env_id, **env_kwargs_for(config.policy))
     make_policy(config.policy, env, np.random.default_rng(0))
     return env

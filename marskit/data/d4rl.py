@@ -43,9 +43,19 @@ def read_d4rl(file: Path) -> dict[str, np.ndarray]:
     except (OSError, KeyError, ValueError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise DatasetError(f"cannot read {file} as HDF5 ({first}); it is truncated or corrupt") from None
+    for key, array in data.items():
+        if array.ndim == 0:
+            raise DatasetError(f"{file}: '{key}' is a single value, not an array with one row per step")
+        if not (np.issubdtype(array.dtype, np.number) or array.dtype == np.bool_):
+            raise DatasetError(
+                f"{file}: '{key}' holds {array.dtype} values, not numbers; D4RL files store float "
+                "observations and actions: convert the file first"
+            )
     lengths = {k: len(v) for k, v in data.items()}
     if len(set(lengths.values())) != 1:
         raise DatasetError(f"{file}: the arrays have different lengths {lengths}")
+    if not data["rewards"].size:
+        raise DatasetError(f"{file} holds no steps (its arrays have 0 rows); import a file with data")
     return data
 
 
@@ -114,9 +124,17 @@ def _spaces(env: gym.Env | None, episodes: list[Episode]) -> tuple[gym.spaces.Bo
 
 
 def import_d4rl(
-    file: str | Path, env_id: str | None, dataset_id: str, description: str | None = None
+    file: str | Path,
+    env_id: str | None,
+    dataset_id: str,
+    description: str | None = None,
+    clip_actions: bool = False,
 ) -> DatasetSummary:
-    """Write the D4RL file `file` as the new Minari dataset `dataset_id` (env `env_id`, may be None)."""
+    """Write the D4RL file `file` as the new Minari dataset `dataset_id` (env `env_id`, may be None).
+
+    Actions outside the environment's bounds are refused unless `clip_actions`; the clipping is
+    then recorded in the dataset's metadata (`clipped_actions`, `clipped_steps`).
+    """
     file = Path(file)
     ids.require_free(dataset_id)
     if not file.is_file():
@@ -128,6 +146,7 @@ def import_d4rl(
         raise DatasetError(f"{file} holds no complete step")
     observation_space, action_space = _spaces(env, episodes)
     _check_fits(episodes, observation_space, action_space, file)
+    clipped = _clip_actions(episodes, action_space, file, clip_actions)
     folder = write_dataset(
         dataset_id,
         episodes,
@@ -136,7 +155,7 @@ def import_d4rl(
         action_space=action_space,
         algorithm_name="d4rl-import",
         description=description or f"imported from the D4RL file {file.name}",
-        extra_metadata={"imported_from": file.name},
+        extra_metadata={"imported_from": file.name, **clipped},
     )
     environment: dict[str, Any]
     if env is not None:
@@ -169,6 +188,24 @@ def _check_fits(
             and np.all(np.isfinite(episode.rewards))
         ):
             raise DatasetError(f"{file}: episode {index} has NaN or inf; clean the file first")
-    actions = np.concatenate([e.actions for e in episodes])
-    if np.any(actions < action_space.low - 1e-6) or np.any(actions > action_space.high + 1e-6):
-        log.warning("%s: some actions lie outside the action bounds", file)
+
+
+def _clip_actions(
+    episodes: list[Episode], action_space: gym.spaces.Box, file: Path, clip: bool
+) -> dict[str, int]:
+    """Refuse out-of-bounds actions, or clip them in place and say how many (for the metadata)."""
+    low, high = action_space.low, action_space.high
+    outside = [(e.actions < low - 1e-6) | (e.actions > high + 1e-6) for e in episodes]
+    values = int(sum(o.sum() for o in outside))
+    if not values:
+        return {}
+    steps = int(sum(o.any(axis=1).sum() for o in outside))
+    if not clip:
+        raise DatasetError(
+            f"{file}: {values} action values in {steps} steps lie outside the action bounds "
+            f"[{low.min():g}, {high.max():g}]; pass --clip-actions to clip them (recorded in the metadata)"
+        )
+    for episode in episodes:
+        np.clip(episode.actions, low, high, out=episode.actions)
+    log.warning("%s: clipped %d action values in %d steps to the action bounds", file, values, steps)
+    return {"clipped_actions": values, "clipped_steps": steps}

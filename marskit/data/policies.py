@@ -15,7 +15,7 @@ import colorednoise
 import gymnasium as gym
 import numpy as np
 
-from marskit.errors import DatasetError
+from marskit.errors import CompatibilityError, DatasetError
 
 REF_HELP = "(REF: a policy artifact made by marskit finetune)"
 _DEFAULT_BLOCK = 1000
@@ -127,6 +127,15 @@ def parse_beta(spec: str) -> float:
         return float(spec.split(":", 1)[1])
     except ValueError:
         raise DatasetError(f"policy {spec!r}: use colored:BETA with a number, e.g. colored:1") from None
+
+
+def check_policy_fits(policy: str, env_id: str) -> None:
+    """Refuse a policy that cannot steer the environment, before any environment is made for it."""
+    if policy == "waypoint" and not env_id.startswith("PointMaze"):
+        raise CompatibilityError(
+            f"--policy waypoint steers a PointMaze_* environment (e.g. PointMaze_Medium-v3), not "
+            f"{env_id}; collect {env_id} with random or colored:BETA"
+        )
 
 
 def env_kwargs_for(policy: str) -> dict[str, Any]:

@@ -64,6 +64,9 @@ def resolve(dataset: str | Path) -> Path:
             if (candidate / "metadata.json").is_file():
                 return candidate
         raise DatasetError(f"{path} is not a Minari dataset folder (no data/metadata.json in it)")
+    if path.is_file():
+        hint = "; import a D4RL file with `marskit datasets import-d4rl`" if path.suffix == ".hdf5" else ""
+        raise DatasetError(f"{path} is a file, not a dataset id or a Minari dataset folder{hint}")
     local = ", ".join(list_datasets()) or "none"
     raise DatasetError(
         f"unknown dataset {str(dataset)!r}: not in the Minari store ({ids.store_root()}) and not a "

@@ -16,6 +16,7 @@ import numpy as np
 
 from marskit.errors import ConfigError
 
+MAX_INTERVAL = 10_000  # no schedule, trace or window spans more steps than this
 SCHEDULE_FORMS = "constant:C, uniform:C_MAX, bernoulli:P:C_MAX or trace:FILE (or trace:3,5,2)"
 _BLOCK = 1024
 _DEFAULT_SEED = 0  # deterministic until the wrapper (or the user) re-seeds
@@ -141,9 +142,14 @@ class Trace(Schedule):
     def from_file(cls, path: str | Path) -> Trace:
         """Intervals separated by whitespace, commas or newlines."""
         try:
-            text = Path(path).read_text()
+            text = Path(path).read_text(encoding="utf-8")
         except OSError as exc:
             raise ConfigError(f"cannot read trace file {str(path)!r}: {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise ConfigError(
+                f"trace file {str(path)!r} is not UTF-8 text (byte {exc.start}): it must hold integers "
+                "separated by spaces, commas or newlines"
+            ) from None
         return cls(_parse_ints(text, f"trace file {str(path)!r}"), source=str(path))
 
     @property
@@ -218,4 +224,6 @@ def _positive_int(value: int, what: str) -> int:
         ok = False
     if not ok:
         raise ConfigError(f"{what} must be an integer >= 1, got {value!r}")
+    if value > MAX_INTERVAL:
+        raise ConfigError(f"{what} must be at most {MAX_INTERVAL:,} steps, got {value}")
     return int(value)

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Literal
 
+from marskit.envs.schedules import MAX_INTERVAL
 from marskit.errors import ConfigError
 
 Reduction = Literal["sum", "mean"]
@@ -45,6 +46,8 @@ class RepresentationConfig:
         for name in positive:
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.interval > MAX_INTERVAL:
+            raise ConfigError(f"interval must be at most {MAX_INTERVAL:,} steps, got {self.interval}")
         if self.steps < 0 or self.patience < 0:
             raise ConfigError(f"steps and patience must be >= 0, got {self.steps} and {self.patience}")
         if self.kl_weight < 0 or self.beta < 0 or self.lr <= 0:
