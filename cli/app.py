@@ -7,6 +7,7 @@ is one line on stderr; `--debug` (anywhere before the sub-command) shows traceba
 
 from __future__ import annotations
 
+import errno
 import inspect
 import logging
 import os
@@ -28,6 +29,7 @@ from marskit.errors import ConfigError, MarskitError
 from marskit.version import __version__
 
 USAGE, ERROR = 2, 1
+_FULL = (errno.ENOSPC, errno.EDQUOT)
 
 
 class Terminated(KeyboardInterrupt):
@@ -81,7 +83,20 @@ def outcome(exc: BaseException, argv: list[str], group: click.Group | None = Non
         return USAGE, f"marskit: usage error: {exc}"
     if isinstance(exc, MarskitError):
         return ERROR, f"marskit: error: {exc}"
+    if _disk_full(exc):
+        where = f" writing {exc.filename}" if isinstance(exc, OSError) and exc.filename else ""
+        return ERROR, (
+            f"marskit: error: the disk is full{where}; nothing half-written was kept: free some space "
+            "(or point MARSKIT_HOME / MINARI_DATASETS_PATH at another disk) and run the command again"
+        )
     return ERROR, f"marskit: unexpected {type(exc).__name__}: {exc} (rerun with --debug for the traceback)"
+
+
+def _disk_full(exc: BaseException) -> bool:
+    """ENOSPC or a full quota, as an OSError or inside another library's error (h5py's)."""
+    if isinstance(exc, OSError) and exc.errno in _FULL:
+        return True
+    return any(text in str(exc) for text in ("No space left on device", "Disk quota exceeded"))
 
 
 def interrupted_line(signal_name: str, argv: list[str], group: click.Group | None = None) -> str:

@@ -83,6 +83,13 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def recover_dir(final: Path) -> None:
+    """Finish a `replace_dir` cut between its two renames: bring the complete older copy back."""
+    old = final.with_name(final.name + ".old")
+    if not final.exists() and old.is_dir():
+        os.rename(old, final)
+
+
 def replace_dir(staged: Path, final: Path) -> None:
     """Swap a fully written folder into place over an older one (used for the latest checkpoint)."""
     old = final.with_name(final.name + ".old")

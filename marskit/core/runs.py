@@ -11,6 +11,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from marskit.core.atomic import recover_dir
 from marskit.core.home import ensure_writable, runs_root
 from marskit.errors import RunError
 
@@ -72,6 +73,7 @@ class Run:
         if (path / RESULT).is_file():
             artifact = json.loads((path / RESULT).read_text()).get("artifact")
             raise RunError(f"run {path.name} has finished; it made {artifact}: nothing to resume")
+        recover_dir(path / CHECKPOINT)  # a kill between the two renames of a checkpoint swap
         if not (path / CHECKPOINT).is_dir():
             raise RunError(f"run {path.name} stopped before its first checkpoint: nothing can be resumed")
         _opened.append(cls(path))
