@@ -10,6 +10,24 @@ import typer
 
 from marskit_cli.main import app
 
+EXIT_CODES = [
+    "Every command follows one exit-code rule and ends a failure with one line on stderr (a traceback",
+    "only with `marskit --debug ...`):",
+    "",
+    "| code | meaning |",
+    "| --- | --- |",
+    "| 0 | success |",
+    "| 2 | a usage or config mistake: an unknown option, a bad value (`--algo`, `--reduction`,"
+    " `--schedule`, `--device`, `--device cuda` without a GPU), a malformed TOML file |",
+    "| 1 | anything else: a missing or corrupt artifact or dataset, a run that cannot be resumed,"
+    " a misfit between parts, a full disk |",
+    "| 130 / 143 | interrupted by SIGINT / SIGTERM; the line says what was kept and the command that"
+    " continues (`marskit STAGE --resume RUN`) where there is one |",
+    "",
+    "The `--json` output of `artifacts list | verify | show | lineage` and `datasets list | show`, the",
+    "interrupt messages and what a failed write leaves are described in [scripting.md](scripting.md).",
+]
+
 
 def option_line(param: click.Parameter) -> str:
     if isinstance(param, click.Argument):
@@ -48,8 +66,9 @@ def reference() -> str:
         "# CLI reference",
         "",
         "Generated from the commands by `python tools/cli_reference.py > docs/cli.md`; a test keeps it",
-        "in step with `--help`. Every command exits 0 on success, 2 on a usage error and 1 on any other",
-        "error, with a one-line message (a traceback only with `marskit --debug ...`).",
+        "in step with `--help`.",
+        "",
+        *EXIT_CODES,
         "",
         *command_section("marskit", root),
         *walk(root, "marskit"),

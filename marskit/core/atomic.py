@@ -83,6 +83,16 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write a small file so that a reader finds the old content or the complete new one."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def recover_dir(final: Path) -> None:
     """Finish a `replace_dir` cut between its two renames: bring the complete older copy back."""
     old = final.with_name(final.name + ".old")

@@ -11,7 +11,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from marskit.core.atomic import recover_dir
+from marskit.core.atomic import recover_dir, write_text_atomic
 from marskit.core.home import ensure_writable, runs_root
 from marskit.errors import RunError
 
@@ -84,7 +84,7 @@ class Run:
 
     def finish(self, artifact_ref: str) -> None:
         """Mark the run finished: it made `artifact_ref`, and resuming it is refused from now on."""
-        (self.path / RESULT).write_text(json.dumps({"artifact": artifact_ref}))
+        write_text_atomic(self.path / RESULT, json.dumps({"artifact": artifact_ref}))
 
     @property
     def checkpoint(self) -> Path:
