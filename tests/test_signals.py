@@ -86,17 +86,21 @@ def running_workers(process: subprocess.Popen) -> set[int]:
     return descendants(process.pid)
 
 
-def test_sigterm_stops_collect_and_its_workers_with_143_and_no_dataset(isolated_home: Path) -> None:
-    process = start(*PARALLEL_COLLECT)
-    workers = running_workers(process)
+def test_collect_and_its_workers_stop_on_sigterm_and_die_with_a_killed_parent(isolated_home: Path) -> None:
+    # Two collections at once (one start-up's wait): one is terminated, the other killed with -9.
+    terminated = start(*PARALLEL_COLLECT, "--dataset-id", "s2/t-v0")
+    killed = start(*PARALLEL_COLLECT, "--dataset-id", "s2/k-v0")
+    workers = running_workers(terminated), running_workers(killed)
     started = time.monotonic()
-    process.send_signal(signal.SIGTERM)
-    assert process.wait(30) == 143
+    terminated.send_signal(signal.SIGTERM)
+    os.kill(killed.pid, signal.SIGKILL)
+    assert terminated.wait(30) == 143
     assert time.monotonic() - started < 5
-    assert stderr_line(process) == (
+    assert stderr_line(terminated) == (
         "marskit: interrupted by SIGTERM; nothing was saved and nothing half-written was left"
     )
-    wait_for(lambda: not any(alive(p) for p in workers), timeout=5)
+    killed.wait(10)
+    wait_for(lambda: not any(alive(p) for p in workers[0] | workers[1]), timeout=5)
     assert not list((isolated_home / "minari").rglob("*.hdf5"))  # nor in a hidden staging folder
 
 
@@ -117,14 +121,6 @@ def test_sigint_stops_pretrain_with_130_and_the_command_that_resumes(isolated_ho
         f"marskit pretrain --resume {run}"
     )
     assert not list((isolated_home / "marskit-home").glob("artifacts/**/*.safetensors"))
-
-
-def test_collect_workers_die_with_a_killed_parent(isolated_home: Path) -> None:
-    process = start(*PARALLEL_COLLECT)
-    workers = running_workers(process)
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait(10)
-    wait_for(lambda: not any(alive(p) for p in workers), timeout=5)
 
 
 def failing_worker(report) -> None:
