@@ -3,6 +3,7 @@
 from marskit.envs.adapters import AdvanceDecisionEnv, Decoder, FrameskipEnv, LatentActionEnv
 from marskit.envs.fragmentary import FragmentaryInteraction, make_fragmentary, schedule_seed
 from marskit.envs.make import describe_spaces, flatten_observation, make_env
+from marskit.envs.registration import register_envs
 from marskit.envs.schedules import (
     SCHEDULE_FORMS,
     BernoulliLoss,
@@ -32,3 +33,5 @@ __all__ = [
     "parse_schedule",
     "schedule_seed",
 ]
+
+register_envs()

@@ -31,6 +31,11 @@ class FragmentaryInteraction(gym.Wrapper, gym.utils.RecordConstructorArgs):
     `schedule` may be a spec string ("uniform:10"); the spec is what `env.spec` records, so that
     gymnasium can rebuild the wrapper and serialise its spec. The wrapper re-seeds the schedule on
     `reset(seed=...)`: give each env its own schedule object.
+
+    `fixed_info=True` pads the per-step arrays to the schedule's c_max so that every `info` has the
+    same shapes (what gymnasium's vector envs need to stack them): `step_rewards` (c_max,) padded
+    with 0.0, `executed_actions` (c_max, act_dim) and `observations` (c_max + 1, obs_dim) padded
+    with NaN, and `step_mask` (c_max,) True for the executed steps. `executed_steps` still counts them.
     """
 
     def __init__(
@@ -39,11 +44,16 @@ class FragmentaryInteraction(gym.Wrapper, gym.utils.RecordConstructorArgs):
         schedule: Schedule | str,
         sequence_length: int | None = None,
         exhausted: Exhausted = "hold",
+        fixed_info: bool = False,
     ) -> None:
         if isinstance(schedule, str):
             schedule = parse_schedule(schedule)
         gym.utils.RecordConstructorArgs.__init__(
-            self, schedule=schedule.spec, sequence_length=sequence_length, exhausted=exhausted
+            self,
+            schedule=schedule.spec,
+            sequence_length=sequence_length,
+            exhausted=exhausted,
+            fixed_info=fixed_info,
         )
         super().__init__(env)
         single = check_box_actions(env)
@@ -61,6 +71,7 @@ class FragmentaryInteraction(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.schedule = schedule
         self.sequence_length = int(length)
         self.exhausted: Exhausted = exhausted
+        self.fixed_info = bool(fixed_info)
         self.act_dim = int(single.shape[0])
         self.obs_dim = int(np.prod(obs_space.shape))
         self._obs_dtype = obs_space.dtype
@@ -114,6 +125,8 @@ class FragmentaryInteraction(gym.Wrapper, gym.utils.RecordConstructorArgs):
         info["observations"] = np.array(observations, dtype=self._obs_dtype).reshape(
             executed + 1, self.obs_dim
         )
+        if self.fixed_info:
+            _pad_info(info, self.schedule.c_max)
         return observations[-1], sum(rewards), bool(terminated), bool(truncated), info
 
     def _checked(self, action: Any) -> np.ndarray:
@@ -138,6 +151,18 @@ class FragmentaryInteraction(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return np.concatenate([sequence, np.broadcast_to(filler, (k - length, self.act_dim))])
 
 
+def _pad_info(info: dict[str, Any], c_max: int) -> None:
+    """Pad the per-step arrays in place to c_max steps (the fill values are in the class docstring)."""
+    k = info["executed_steps"]
+    info["step_mask"] = np.arange(c_max) < k
+    info["step_rewards"] = np.pad(info["step_rewards"], (0, c_max - k))
+    for key, rows in (("executed_actions", c_max), ("observations", c_max + 1)):
+        value = info[key]
+        padded = np.full((rows, value.shape[1]), np.nan, dtype=value.dtype)
+        padded[: len(value)] = value
+        info[key] = padded
+
+
 def schedule_seed(seed: int) -> int:
     """A schedule seed derived from the episode seed, independent of the env's own stream."""
     state = np.random.SeedSequence(entropy=seed, spawn_key=(0x5C4ED,)).generate_state(1)
@@ -150,8 +175,9 @@ def make_fragmentary(
     *,
     sequence_length: int | None = None,
     exhausted: Exhausted = "hold",
+    fixed_info: bool = False,
     **env_kwargs: Any,
 ) -> FragmentaryInteraction:
     """`make_env(env_id, **env_kwargs)` under an executor; `schedule` may be a spec string."""
     env = make_env(env_id, **env_kwargs)
-    return FragmentaryInteraction(env, schedule, sequence_length, exhausted)
+    return FragmentaryInteraction(env, schedule, sequence_length, exhausted, fixed_info)

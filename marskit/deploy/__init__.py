@@ -1,0 +1,1 @@
+"""Deploying and inspecting policies: export to TorchScript/ONNX, videos, SB3 models as artifacts."""
