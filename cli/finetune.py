@@ -12,6 +12,7 @@ from marskit.envs import parse_schedule
 from marskit.evaluation import evaluate as evaluate_policy
 from marskit.finetune import FinetuneConfig, FinetuneResult, prepare_finetune, run_finetune
 from marskit_cli.common import config_option, console, device_option, progress_bar, show_path
+from marskit_cli.deploy import check_video, video_command
 
 SCHEDULE_HELP = "Interval schedule: constant:C, uniform:C_MAX, bernoulli:P:C_MAX or trace:FILE."
 STEPS_HELP = "Environment steps to train for (not decisions)."
@@ -136,9 +137,14 @@ def evaluate(
         None, "--schedule", help=SCHEDULE_HELP + " Default: the training one.", callback=_schedule
     ),
     seed: int = typer.Option(10_000, "--seed", help="Episode i resets with seed SEED + i."),
+    video: Path = typer.Option(
+        None, "--video", help="Also record the episodes, one frame per env step, to FILE.mp4 or FILE.gif."
+    ),
     device: str = device_option(),
 ) -> None:
     """Return mean and std, executed steps per decision and action smoothness of a policy."""
+    if video is not None:
+        check_video(video)
     result = evaluate_policy(ref, episodes=episodes, schedule=schedule, seed=seed, device=device)
     table = Table("return mean", "return std", "episodes", "steps/decision", "smoothness |Δa|")
     table.add_row(
@@ -149,3 +155,5 @@ def evaluate(
         f"{result.smoothness:.4f}",
     )
     console.print(table)
+    if video is not None:
+        video_command(ref, video, episodes=episodes, schedule=schedule, seed=seed, device=device)

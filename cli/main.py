@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from marskit_cli import artifacts, datasets, finetune, report
+from marskit_cli import artifacts, datasets, deploy, finetune, report
 from marskit_cli import collect as collect_cli
 from marskit_cli import pretrain as pretrain_cli
 from marskit_cli.app import app
@@ -14,6 +14,7 @@ app.command("pretrain")(pretrain_cli.pretrain_command)
 app.command("finetune")(finetune.finetune)
 app.command("baseline")(finetune.baseline)
 app.command("evaluate")(finetune.evaluate)
+app.command("export")(deploy.export_command)
 app.command("plot")(report.plot)
 app.command("quickstart")(report.quickstart)
 app.command("bench")(report.bench)

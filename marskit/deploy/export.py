@@ -9,13 +9,10 @@ environment, interval, schedule and action bounds it is for, and which artifact 
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import json
 import os
-import tempfile
 import warnings
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,6 +23,7 @@ from torch import Tensor, nn
 
 import marskit
 from marskit.artifacts import Artifact, ArtifactStore
+from marskit.deploy.files import staged_file
 from marskit.errors import CompatibilityError, ConfigError
 from marskit.representation import Representation
 
@@ -115,7 +113,7 @@ def export_policy(ref: str | Path, fmt: str, out: str | Path, *, force: bool = F
     writer = _write_torchscript if fmt == "torchscript" else _write_onnx
     run = _run_torchscript if fmt == "torchscript" else _run_onnx
     text = json.dumps(metadata, indent=2) + "\n"
-    with _staged(out) as module_tmp, _staged(sidecar_path(out)) as sidecar_tmp:
+    with staged_file(out) as module_tmp, staged_file(sidecar_path(out)) as sidecar_tmp:
         writer(module, probe, module_tmp, metadata)
         diff = float(np.max(np.abs(run(module_tmp, probe) - policy.act(probe))))
         if not diff <= TOLERANCE:
@@ -207,15 +205,3 @@ def _require_onnx() -> None:
         raise ConfigError(
             f"ONNX export needs the 'export' extra ({exc.name} is missing): pip install 'marskit[export]'"
         ) from None
-
-
-@contextlib.contextmanager
-def _staged(final: Path) -> Iterator[Path]:
-    """A temporary file beside `final` (same folder, so the rename is atomic), removed on failure."""
-    fd, name = tempfile.mkstemp(dir=final.parent, prefix=f".{final.name}.", suffix=".tmp")
-    os.close(fd)
-    path = Path(name)
-    try:
-        yield path
-    finally:
-        path.unlink(missing_ok=True)
