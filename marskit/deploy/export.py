@@ -56,6 +56,7 @@ class SequencePolicy(nn.Module):
             if policy.representation is None:
                 raise CompatibilityError("a MARS policy without its representation cannot be exported")
             self.decoder = copy.deepcopy(policy.representation.model).cpu().eval()
+        self.requires_grad_(False)  # a controller calls it without torch.no_grad()
 
     def forward(self, obs: Tensor) -> Tensor:
         action = self.actor(obs)

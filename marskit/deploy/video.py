@@ -9,6 +9,7 @@ as in `marskit evaluate`, so the returns are the same as there.
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
@@ -21,6 +22,7 @@ import numpy as np
 
 import marskit
 from marskit.deploy.files import staged_file
+from marskit.device import resolve_device
 from marskit.envs import FragmentaryInteraction, make_env, parse_schedule
 from marskit.errors import CompatibilityError, ConfigError
 
@@ -73,8 +75,9 @@ def choose_gl_backend() -> str:
     raise CompatibilityError(_GL_HINT)
 
 
+@functools.cache
 def _backend_works(backend: str) -> bool:
-    """Try the backend in a child process: a failed GL import cannot be undone in this one."""
+    """Try the backend in a child process (a failed GL import cannot be undone in this one), once."""
     code = f"from mujoco.{backend} import GLContext; c = GLContext(16, 16); c.make_current(); c.free()"
     env = {**os.environ, "MUJOCO_GL": backend, "PYOPENGL_PLATFORM": backend}
     try:
@@ -103,7 +106,7 @@ def record_video(
     suffix = out.suffix.lower()
     imageio = _require_imageio(suffix)
     choose_gl_backend()
-    policy = marskit.load_policy(ref, device=device)
+    policy = marskit.load_policy(ref, device=resolve_device(device))
     recorder = FrameRecorder(_render_env(policy.environment["id"], size, max_episode_steps))
     spec = schedule or policy.schedule or "constant:1"
     frag = FragmentaryInteraction(recorder, parse_schedule(spec), policy.sequence_length)
