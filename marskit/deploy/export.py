@@ -160,6 +160,8 @@ def _write_torchscript(module: nn.Module, probe: np.ndarray, path: Path, metadat
     with torch.no_grad(), warnings.catch_warnings():
         warnings.simplefilter("ignore", torch.jit.TracerWarning)
         traced = torch.jit.trace(module, torch.as_tensor(probe[:2]), check_trace=False)
+        # frozen: weights become constants and are folded, a few microseconds less per decision
+        traced = torch.jit.freeze(traced.eval())
     torch.jit.save(traced, str(path), _extra_files={_EXTRA_FILE: json.dumps(metadata)})
 
 
