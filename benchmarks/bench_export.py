@@ -5,7 +5,8 @@
 Policies at the default sizes (actor 256-256, sc-VAE hidden 256, latent_dim 8, interval 8, Hopper-v5)
 with seeded, untrained weights (latency does not depend on the values): MARS and frameskip. Each
 variant is timed on the same numpy observations, input conversion included, one torch / onnxruntime
-thread; the median over rounds of the mean of `--calls` calls, in microseconds.
+thread; the median over rounds (the variants take turns) of the mean of `--calls` calls, in
+microseconds.
 """
 
 from __future__ import annotations
@@ -23,17 +24,20 @@ import numpy as np
 import torch
 
 
-def timed(fn: Callable[[], object], calls: int, rounds: int) -> float:
-    """Median over rounds of the mean time of one call, in microseconds."""
-    for _ in range(max(10, calls // 10)):
-        fn()
-    samples = []
-    for _ in range(rounds):
-        start = time.perf_counter()
-        for _ in range(calls):
+def timed(fns: dict[str, Callable[[], object]], calls: int, rounds: int) -> dict[str, float]:
+    """Median over rounds of the mean time of one call, in microseconds; the variants take turns
+    in every round, so a neighbour's load falls on all of them alike."""
+    for fn in fns.values():
+        for _ in range(max(10, calls // 10)):
             fn()
-        samples.append((time.perf_counter() - start) / calls * 1e6)
-    return statistics.median(samples)
+    samples: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            for _ in range(calls):
+                fn()
+            samples[name].append((time.perf_counter() - start) / calls * 1e6)
+    return {name: statistics.median(values) for name, values in samples.items()}
 
 
 def build_policies(home: Path) -> dict[str, str]:
@@ -87,7 +91,7 @@ def runners(ref: str, folder: Path) -> dict[str, Callable[[np.ndarray], np.ndarr
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=2000, help="calls per round (batch 64: a tenth)")
-    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--rounds", type=int, default=15)
     parser.add_argument("--out", type=Path, default=None, help="write the table here as markdown")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -99,7 +103,7 @@ def main() -> None:
             for batch in (1, 64):
                 obs = np.random.default_rng(0).normal(size=(batch, 11)).astype(np.float32)
                 calls = args.calls if batch == 1 else max(1, args.calls // 10)
-                times = {name: timed(lambda f=f, x=obs: f(x), calls, args.rounds) for name, f in run.items()}
+                times = timed({n: (lambda f=f, x=obs: f(x)) for n, f in run.items()}, calls, args.rounds)
                 base = times["policy.act"]
                 cells = [
                     f"{t:.1f} ({base / t:.1f}x)" if n != "policy.act" else f"{t:.1f}"
