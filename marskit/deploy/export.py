@@ -21,11 +21,12 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-import marskit
 from marskit.artifacts import Artifact, ArtifactStore
 from marskit.deploy.files import staged_file
 from marskit.errors import CompatibilityError, ConfigError
+from marskit.finetune.policy import load_policy
 from marskit.representation import Representation
+from marskit.version import __version__
 
 FORMATS = ("torchscript", "onnx")
 SIDECAR_FORMAT = "marskit.exported_policy"
@@ -33,7 +34,7 @@ TOLERANCE = 1e-5  # the largest |exported - policy.act| an export may show on it
 _EXTRA_FILE = "marskit.json"  # the sidecar, also stored inside a TorchScript file
 
 
-class SequencePolicy(nn.Module):
+class SequenceModule(nn.Module):
     """obs (B, obs_dim) -> (B, c, act_dim): the actor, then the method's map onto sequences.
 
     The same arithmetic as `Policy.act` (and `Representation.decode_tensor` for MARS), in torch.
@@ -107,8 +108,8 @@ def export_policy(ref: str | Path, fmt: str, out: str | Path, *, force: bool = F
     if fmt == "onnx":
         _require_onnx()
     artifact = ArtifactStore().load(ref, kind="policy")
-    policy = marskit.load_policy(artifact.path)
-    module = SequencePolicy(policy).eval()
+    policy = load_policy(artifact.path)
+    module = SequenceModule(policy).eval()
     probe = _probe(policy)
     metadata = describe(policy, artifact, fmt)
     writer = _write_torchscript if fmt == "torchscript" else _write_onnx
@@ -145,7 +146,7 @@ def describe(policy: Any, artifact: Artifact, fmt: str) -> dict[str, Any]:
         "action_high": np.asarray(policy.action_high, dtype=float).tolist(),
         "input": {"name": "obs", "shape": ["batch", obs_dim], "dtype": "float32"},
         "output": {"name": "actions", "shape": ["batch", c, act_dim], "dtype": "float32"},
-        "marskit_version": marskit.__version__,
+        "marskit_version": __version__,
         "source": artifact.as_parent(),
     }
 

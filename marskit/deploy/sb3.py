@@ -17,8 +17,8 @@ from torch import nn
 from marskit.artifacts import Artifact, ArtifactStore
 from marskit.envs import describe_spaces, make_env, parse_schedule
 from marskit.errors import CompatibilityError, ConfigError
+from marskit.finetune.policy import policy_tensors
 from marskit.learners.networks import actor_from_tensors
-from marskit.policy import policy_tensors
 from marskit.representation import Representation, load_representation
 
 METHODS = ("mars", "frameskip", "advance", "ideal")

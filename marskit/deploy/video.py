@@ -20,11 +20,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-import marskit
+from marskit.core.device import resolve_device
 from marskit.deploy.files import staged_file
-from marskit.device import resolve_device
 from marskit.envs import FragmentaryInteraction, make_env, parse_schedule
 from marskit.errors import CompatibilityError, ConfigError
+from marskit.finetune.policy import load_policy
 
 SUFFIXES = (".mp4", ".gif")
 GIF_FPS = 50  # GIF frame delays are whole hundredths of a second, and viewers slow faster ones
@@ -106,7 +106,7 @@ def record_video(
     suffix = out.suffix.lower()
     imageio = _require_imageio(suffix)
     choose_gl_backend()
-    policy = marskit.load_policy(ref, device=resolve_device(device))
+    policy = load_policy(ref, device=resolve_device(device))
     recorder = FrameRecorder(_render_env(policy.environment["id"], size, max_episode_steps))
     spec = schedule or policy.schedule or "constant:1"
     frag = FragmentaryInteraction(recorder, parse_schedule(spec), policy.sequence_length)
