@@ -95,7 +95,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None, help="write the table here as markdown")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    rows = []
+    rows, speedups = [], {"TorchScript": [], "ONNX (onnxruntime)": []}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for method, ref in build_policies(folder / "home").items():
@@ -104,27 +104,32 @@ def main() -> None:
                 obs = np.random.default_rng(0).normal(size=(batch, 11)).astype(np.float32)
                 calls = args.calls if batch == 1 else max(1, args.calls // 10)
                 times = timed({n: (lambda f=f, x=obs: f(x)) for n, f in run.items()}, calls, args.rounds)
-                base = times["policy.act"]
-                cells = [
-                    f"{t:.1f} ({base / t:.1f}x)" if n != "policy.act" else f"{t:.1f}"
-                    for n, t in times.items()
-                ]
+                base = times.pop("policy.act")
+                cells = [f"{base:.1f}"] + [f"{t:.1f} ({base / t:.1f}x)" for t in times.values()]
                 rows.append(f"| {method} | {batch} | " + " | ".join(cells) + " |")
-    header = [
-        f"{platform.machine()}, Python {platform.python_version()}, torch {torch.__version__}, "
+                for name, t in times.items():
+                    if batch == 1:
+                        speedups[name].append(base / t)
+    load = os.getloadavg()[0]
+    goal = ", ".join(f"{name} {min(v):.1f}x to {max(v):.1f}x" for name, v in speedups.items())
+    lines = [
+        f"{platform.machine()}, {os.cpu_count()} cores (load average {load:.1f} while it ran), "
+        f"Python {platform.python_version()}, torch {torch.__version__}, "
         f"onnxruntime {__import__('onnxruntime').__version__}, one thread.",
         "",
         "| policy | batch | policy.act us | TorchScript us (speed-up) | ONNX us (speed-up) |",
         "| --- | ---: | ---: | ---: | ---: |",
+        *rows,
+        "",
+        f"Speed-up over `policy.act` at batch 1 (goal: at least 3x): {goal}.",
     ]
-    table = "\n".join(header + rows)
+    table = "\n".join(lines)
     print(table)
     if args.out is not None:
+        about = __doc__.split("\n\n", 2)[2]
         command = "python benchmarks/bench_export.py --out docs/benchmarks/export.md"
-        args.out.write_text(
-            f"# Exported policies: latency of one decision\n\n{__doc__.split(chr(10), 2)[2]}\n"
-            f"Command: `{command}`\n\n{table}\n"
-        )
+        text = f"# Exported policies: latency of one decision\n\n{about}\nCommand: `{command}`\n\n{table}\n"
+        args.out.write_text(text)
 
 
 if __name__ == "__main__":

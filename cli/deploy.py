@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from marskit.deploy.export import FORMATS, check_output, export_policy
-from marskit.deploy.video import check_video_path, record_video
+from marskit.deploy.video import check_video_path, choose_gl_backend, record_video
 from marskit.errors import ConfigError
 from marskit_cli.common import console, show_path
 
@@ -45,11 +45,12 @@ def export_command(
 
 
 def check_video(path: Path) -> None:
-    """Refuse a bad --video path before any episode runs (exit 2)."""
+    """Refuse a bad --video path (exit 2) or a machine that cannot render (exit 1) before any episode."""
     try:
         check_video_path(path)
     except ConfigError as exc:
         raise typer.BadParameter(str(exc), param_hint="--video") from None
+    choose_gl_backend()
 
 
 def video_command(

@@ -120,3 +120,13 @@ def test_onnx_export_without_the_extra_says_what_to_install(tmp_path: Path, monk
     assert result.exit_code == 1
     assert "pip install 'marskit[export]'" in result.output
     assert not (tmp_path / "m.onnx").exists()
+
+
+def test_the_controller_and_executor_loop_in_deploy_md_runs(tmp_path: Path, monkeypatch) -> None:
+    text = (Path(__file__).resolve().parents[2] / "docs" / "deploy.md").read_text()
+    loop = next(b for b in text.split("```python\n")[1:] if "def executor" in b).split("```")[0]
+    export_policy(stored_policy("advance").ref, "torchscript", tmp_path / "mars-hopper.pt")
+    monkeypatch.chdir(tmp_path)
+    scope: dict = {}
+    exec(compile(loop, "deploy.md", "exec"), scope)
+    assert scope["done"] and scope["obs"].shape == (OBS_DIM,)

@@ -12,26 +12,30 @@ from typer.testing import CliRunner
 
 from marskit import evaluate
 from marskit.deploy.sb3 import save_actor_policy
-from marskit.deploy.video import MARK, choose_gl_backend, record_video
+from marskit.deploy.video import MARK, _backend_works, choose_gl_backend, record_video
 from marskit.errors import CompatibilityError
 from marskit.learners.networks import Actor, cpu_tensors
 from marskit_cli.main import app
 
 
+def pole_policy() -> str:
+    """A frameskip policy whose episodes last a few steps (the pole falls), so rendering is cheap."""
+    actor = cpu_tensors(Actor(4, 1, [16], torch.Generator().manual_seed(2)))
+    artifact = save_actor_policy(
+        actor, env_id="InvertedPendulum-v5", name="pole", method="frameskip", algo="td3", schedule="uniform:3"
+    )
+    return artifact.ref
+
+
 @pytest.fixture
 def pendulum_policy(monkeypatch) -> str:
-    """A frameskip policy whose episodes last a few steps (the pole falls), so rendering is cheap."""
     monkeypatch.setenv("MUJOCO_GL", "")  # chosen automatically below; restored after the test
     monkeypatch.setenv("PYOPENGL_PLATFORM", "")
     try:
         choose_gl_backend()
     except CompatibilityError as exc:
         pytest.skip(str(exc))
-    actor = cpu_tensors(Actor(4, 1, [16], torch.Generator().manual_seed(2)))
-    artifact = save_actor_policy(
-        actor, env_id="InvertedPendulum-v5", name="pole", method="frameskip", algo="td3", schedule="uniform:3"
-    )
-    return artifact.ref
+    return pole_policy()
 
 
 def test_cli_gif_has_one_frame_per_step_and_marks_observations(tmp_path: Path, pendulum_policy: str) -> None:
@@ -67,3 +71,19 @@ def test_bad_video_requests_are_one_line(tmp_path: Path, pendulum_policy: str, m
     result = runner.invoke(app, ["evaluate", pendulum_policy, "--video", str(tmp_path / "x.mp4")])
     assert result.exit_code == 2 and "marskit[video]" in result.output
     assert not list(tmp_path.glob("*.mp4")) and not list(tmp_path.glob(".*"))
+
+
+def test_no_headless_opengl_is_one_line_naming_what_to_install(tmp_path: Path, monkeypatch) -> None:
+    ref = pole_policy()
+    monkeypatch.setenv("MUJOCO_GL", "")
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "no-python"))  # every backend probe fails
+    _backend_works.cache_clear()
+    try:
+        result = CliRunner().invoke(
+            app, ["evaluate", ref, "--episodes", "1", "--video", str(tmp_path / "x.gif")]
+        )
+    finally:
+        _backend_works.cache_clear()
+    assert result.exit_code == 1 and "libegl1" in result.output and "libosmesa6" in result.output
+    assert len(result.output.strip().splitlines()) == 1 and result.output.startswith("marskit: error:")
+    assert not list(tmp_path.glob("*.gif"))
