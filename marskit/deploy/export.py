@@ -10,6 +10,7 @@ environment, interval, schedule and action bounds it is for, and which artifact 
 from __future__ import annotations
 
 import copy
+import io
 import json
 import os
 import warnings
@@ -163,7 +164,9 @@ def _write_torchscript(module: nn.Module, probe: np.ndarray, path: Path, metadat
         traced = torch.jit.trace(module, torch.as_tensor(probe[:2]), check_trace=False)
         # frozen: weights become constants and are folded, a few microseconds less per decision
         traced = torch.jit.freeze(traced.eval())
-    torch.jit.save(traced, str(path), _extra_files={_EXTRA_FILE: json.dumps(metadata)})
+    buffer = io.BytesIO()  # not the temporary path: the archive would record its random name
+    torch.jit.save(traced, buffer, _extra_files={_EXTRA_FILE: json.dumps(metadata)})
+    path.write_bytes(buffer.getvalue())
 
 
 def _run_torchscript(path: Path, obs: np.ndarray) -> np.ndarray:
