@@ -209,6 +209,6 @@ def _require_onnx() -> None:
         import onnx  # noqa: F401
         import onnxruntime  # noqa: F401
     except ImportError as exc:
-        raise ConfigError(
+        raise CompatibilityError(  # a missing part of the installation, not a usage mistake: exit 1
             f"ONNX export needs the 'export' extra ({exc.name} is missing): pip install 'marskit[export]'"
         ) from None
