@@ -105,18 +105,31 @@ def interrupted_line(signal_name: str, argv: list[str], group: click.Group | Non
     if run is None:
         kept = "nothing was saved and nothing half-written was left"
     elif run.checkpoint.is_dir():
-        kept = f"run {run.id} keeps its last checkpoint; continue with: {resume_command(argv, run.id, group)}"
+        command = resume_command(argv, run.id, group, _stage(run))
+        kept = f"run {run.id} keeps its last checkpoint; continue with: {command}"
     else:
         kept = f"run {run.id} had no checkpoint yet, so nothing can be resumed: start the command again"
     return f"marskit: interrupted by {signal_name}; {kept}"
 
 
-def resume_command(argv: list[str], run_id: str, group: click.Group | None = None) -> str:
-    """`marskit [root options] COMMAND [its required arguments] --resume RUN`: a run id suffices."""
+def _stage(run: Any) -> str:
+    try:
+        return str(run.recorded().get("stage", ""))
+    except (OSError, ValueError):
+        return ""
+
+
+def resume_command(argv: list[str], run_id: str, group: click.Group | None = None, stage: str = "") -> str:
+    """`marskit [root options] COMMAND [its required arguments] --resume RUN`: a run id suffices.
+
+    A command without --resume (quickstart) points at the stage that made the run instead.
+    """
     at = next((i for i, arg in enumerate(argv) if group is not None and arg in group.commands), None)
     if group is None or at is None:
         return shlex.join(["marskit", *argv, "--resume", run_id])
     command = group.commands[argv[at]]
+    if not any("--resume" in getattr(p, "opts", ()) for p in command.params):
+        return shlex.join(["marskit", *argv[:at], stage or argv[at], "--resume", run_id])
     required = [p for p in command.params if isinstance(p, click.Argument) and p.required]
     try:
         params = command.make_context(argv[at], argv[at + 1 :], resilient_parsing=True).params

@@ -75,3 +75,16 @@ def test_version_and_argument_help() -> None:
     assert runner.invoke(app, ["--version"]).output.startswith("marskit 0.")
     shown = runner.invoke(app, ["baseline", "--help"], env={"COLUMNS": "200"})
     assert "ideal (TD3 observing every step), frameskip or advance." in shown.output
+
+
+def test_the_resume_command_is_the_stage_and_its_run_id() -> None:
+    import typer
+
+    from marskit_cli.app import resume_command
+
+    root = typer.main.get_command(app)
+    argv = ["--threads", "2", "pretrain", "some/data-v0", "--name", "rep", "--steps", "9"]
+    assert resume_command(argv, "RUN", root, "pretrain") == "marskit --threads 2 pretrain --resume RUN"
+    argv = ["baseline", "frameskip", "--env", "Hopper-v5", "--resume", "OLD"]
+    assert resume_command(argv, "RUN", root, "finetune") == "marskit baseline frameskip --resume RUN"
+    assert resume_command(["quickstart"], "RUN", root, "finetune") == "marskit finetune --resume RUN"
