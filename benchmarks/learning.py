@@ -5,7 +5,9 @@
 
 Each output line is one run (method, seed, overrides, final and best evaluation return, the curve,
 the wall time). `--set key=value` overrides a FinetuneConfig field and `--rep-set key=value` a
-RepresentationConfig field for every run: one change at a time, that is the variant.
+RepresentationConfig field for every run: one change at a time, that is the variant. The runs go
+through `marskit.sweep` (its records and tables in MARSKIT_HOME/sweeps/STEM-OF-OUT), so an
+interrupted variant continues where it stopped when started again.
 """
 
 from __future__ import annotations
@@ -18,8 +20,8 @@ from typing import Any
 
 import torch
 
-from marskit.bench import Job, prepare_representation, run_jobs
-from marskit.envs import parse_schedule
+from marskit.home import marskit_home
+from marskit.sweep import LocalBackend, PretrainSpec, SweepProgress, SweepSpec, run_sweep
 
 
 def parse_value(text: str) -> Any:
@@ -45,20 +47,25 @@ def main() -> None:
     args = parser.parse_args()
     overrides = {k: parse_value(v) for k, v in (item.split("=", 1) for item in args.set)}
     rep_overrides = {k: parse_value(v) for k, v in (item.split("=", 1) for item in args.rep_set)}
-    representation = None
-    if "mars" in args.methods:
-        interval = parse_schedule(args.schedule).c_max
-        representation = prepare_representation(
-            args.env, interval, args.pretrain_steps, rep_overrides, args.dataset_policy
-        )
-    jobs = [
-        Job(args.env, m, s, args.schedule, args.steps, representation, overrides)
-        for s in args.seeds
-        for m in args.methods
-    ]
+    spec = SweepSpec(
+        name="learning",
+        envs=(args.env,),
+        seeds=tuple(args.seeds),
+        schedules=(args.schedule,),
+        methods=tuple(args.methods),
+        steps=(args.steps,),
+        pretrain=PretrainSpec(
+            dataset_policy=args.dataset_policy, settings={"steps": args.pretrain_steps, **rep_overrides}
+        ),
+        finetune_variants=(overrides,),
+    )
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    for record in run_jobs(jobs, args.workers):
-        record["rep_overrides"] = rep_overrides
+
+    def append(progress: SweepProgress) -> None:
+        record = progress.record
+        if record is None or record.get("status") != "ok":
+            return
+        record = {**record, "rep_overrides": rep_overrides}
         if record["method"] == "mars" and args.dataset_policy != "random":
             record["rep_overrides"] = {**rep_overrides, "data": args.dataset_policy}
         with open(args.out, "a") as handle:
@@ -68,6 +75,11 @@ def main() -> None:
             f"best {record['best_return']:.0f} ({record['wall_seconds']:.0f} s)",
             flush=True,
         )
+
+    sweep_out = marskit_home() / "sweeps" / args.out.stem
+    run_sweep(
+        spec, sweep_out, LocalBackend(args.workers), device="cpu", on_progress=append, source="learning"
+    )
 
 
 if __name__ == "__main__":

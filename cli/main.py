@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from marskit_cli import artifacts, datasets, finetune, report
+from marskit_cli import artifacts, datasets, finetune, pack, report, sweep
 from marskit_cli import collect as collect_cli
 from marskit_cli import pretrain as pretrain_cli
 from marskit_cli.app import app
 
+artifacts.app.command("pack")(pack.pack_command)
+artifacts.app.command("unpack")(pack.unpack_command)
 app.add_typer(artifacts.app, name="artifacts")
 app.command("collect")(collect_cli.collect_command)
 app.add_typer(datasets.app, name="datasets")
@@ -17,6 +19,7 @@ app.command("evaluate")(finetune.evaluate)
 app.command("plot")(report.plot)
 app.command("quickstart")(report.quickstart)
 app.command("bench")(report.bench)
+app.command("sweep")(sweep.sweep)
 
 
 def main() -> None:

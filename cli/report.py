@@ -10,8 +10,10 @@ from marskit.bench import compare
 from marskit.plots import plot_runs
 from marskit.quickstart import QuickstartConfig
 from marskit.quickstart import quickstart as run_quickstart
+from marskit.sweep import SweepInterrupted
 from marskit_cli.artifacts import print_lineage
-from marskit_cli.common import console, progress_bar, show_path
+from marskit_cli.common import console, err_console, progress_bar, show_path
+from marskit_cli.sweep import Display
 
 
 def plot(
@@ -63,29 +65,31 @@ def bench(
     workers: int = typer.Option(2, "--workers", min=1, help="Runs at once (one per core)."),
     out: Path = typer.Option(Path("bench"), "--out", help="Folder for results.md and curves.png."),
 ) -> None:
-    """Compare methods over seeds: a markdown table of final returns and a learning-curve plot."""
+    """Compare methods over seeds: a markdown table of final returns and a learning-curve plot.
+
+    A preset of `marskit sweep`: run it again with the same --out and finished runs are skipped."""
     chosen = [m.strip() for m in methods.split(",") if m.strip()]
     unknown = sorted(set(chosen) - {"mars", "ideal", "frameskip", "advance"})
     if unknown:
         raise typer.BadParameter(f"unknown method(s) {', '.join(unknown)}", param_hint="--methods")
 
-    def report(record: dict) -> None:
-        console.print(
-            f"{record['method']} seed {record['seed']}: final return "
-            f"{record['final_return']:.0f} ({record['wall_seconds']:.0f} s)"
-        )
-
-    table, plot_path = compare(
-        env,
-        schedule,
-        chosen,
-        list(range(seeds)),
-        steps,
-        representation=representation,
-        workers=workers,
-        out=out,
-        on_record=report,
-    )
+    try:
+        with Display() as display:
+            table, plot_path = compare(
+                env,
+                schedule,
+                chosen,
+                list(range(seeds)),
+                steps,
+                representation=representation,
+                workers=workers,
+                out=out,
+                on_progress=display,
+            )
+    except SweepInterrupted as exc:
+        err_console.print(f"marskit: {exc}: the same marskit bench command", highlight=False)
+        raise typer.Exit(130) from None
     console.print(table)
     show_path("results", out / "results.md")
-    show_path("plot", plot_path)
+    if plot_path is not None:
+        show_path("plot", plot_path)

@@ -32,7 +32,7 @@ def test_compare_refuses_bad_inputs_before_any_run(tmp_path) -> None:
 
 def test_representation_names_are_valid_artifact_names_for_every_override() -> None:
     from marskit.artifacts.store import check_name
-    from marskit.bench import representation_name
+    from marskit.sweep.names import representation_name
 
     assert representation_name("Hopper-v5", 8, "random", {}) == "hopper-c8"
     name = representation_name(

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from marskit.artifacts.hashing import folder_fingerprint
+from marskit.artifacts.hashing import folder_fingerprint, sha256_file
 from marskit.artifacts.manifest import MANIFEST, read_manifest, verify_files
 from marskit.artifacts.store import ArtifactStore, check_name
 from marskit.atomic import staging_dir
@@ -169,7 +169,7 @@ def _verify(index: dict[str, Any], staged: Path, name: str) -> None:
             raise ArtifactError(
                 f"{name}: {ref} holds the manifest of {manifest['name']}:v{manifest['version']}"
             )
-        if manifest["manifest_sha256"] != entry["manifest_sha256"]:
+        if sha256_file(folder / MANIFEST) != entry["manifest_sha256"]:
             raise ArtifactError(f"{name}: {ref} does not match the archive's index (altered)")
         hashes[ref] = entry["manifest_sha256"]
     fingerprints = {}
@@ -202,11 +202,7 @@ def _install_artifact(store: ArtifactStore, staged: Path, entry: dict[str, Any])
         except OSError:
             if not final.exists():
                 raise
-    try:
-        existing = read_manifest(final)["manifest_sha256"]
-    except ArtifactError:
-        existing = None
-    if existing != entry["manifest_sha256"]:
+    if not (final / MANIFEST).is_file() or sha256_file(final / MANIFEST) != entry["manifest_sha256"]:
         raise ArtifactError(
             f"{ref} already exists in {store.root} and differs from the archive's; a version is never "
             f"overwritten (rename or remove the local one first)"

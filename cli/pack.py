@@ -1,0 +1,36 @@
+"""`marskit artifacts pack REF FILE.tar` and `marskit artifacts unpack FILE.tar`: artifacts that travel."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from marskit.artifacts.pack import pack, unpack
+from marskit_cli.common import console
+
+REF_HELP = "NAME, NAME:latest, NAME:vK or an artifact folder."
+
+
+def pack_command(
+    refs: list[str] = typer.Argument(..., help=f"Artifacts to pack ({REF_HELP}), then the archive FILE.tar."),
+    with_parents: bool = typer.Option(
+        False, "--with-parents", help="Also pack the lineage: parent artifacts and the dataset."
+    ),
+) -> None:
+    """Pack artifacts (with their hashes) into one tar archive, to unpack into another store."""
+    if len(refs) < 2:
+        raise typer.BadParameter("give at least one REF and the archive FILE.tar", param_hint="REFS")
+    *names, file = refs
+    entries = pack(names, Path(file), with_parents=with_parents)
+    for entry in entries:
+        console.print(f"packed {entry.type} [bold]{entry.ref}[/bold]")
+    console.print(f"archive: [cyan]{file}[/cyan]")
+
+
+def unpack_command(
+    file: Path = typer.Argument(..., help="Archive made by `marskit artifacts pack`.", dir_okay=False),
+) -> None:
+    """Verify every hash in an archive, then add its versions to this store (never overwriting one)."""
+    for entry in unpack(file):
+        console.print(f"{entry.status} {entry.type} [bold]{entry.ref}[/bold]")
