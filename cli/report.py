@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
+import click
 import typer
 
 from marskit.bench import compare
@@ -12,7 +14,7 @@ from marskit.quickstart import QuickstartConfig
 from marskit.quickstart import quickstart as run_quickstart
 from marskit.sweep import SweepInterrupted
 from marskit_cli.artifacts import print_lineage
-from marskit_cli.common import console, err_console, progress_bar, show_path
+from marskit_cli.common import console, progress_bar, show_path
 from marskit_cli.sweep import Display
 
 
@@ -87,8 +89,8 @@ def bench(
                 on_progress=display,
             )
     except SweepInterrupted as exc:
-        err_console.print(f"marskit: {exc}: the same marskit bench command", highlight=False)
-        raise typer.Exit(130) from None
+        click.echo(f"marskit: {exc}: the same marskit bench command", err=True)
+        sys.exit(130)
     console.print(table)
     show_path("results", out / "results.md")
     if plot_path is not None:

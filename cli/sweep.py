@@ -13,7 +13,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from marskit.errors import ConfigError
 from marskit.sweep import LocalBackend, SweepInterrupted, SweepProgress, load_spec, run_sweep
-from marskit_cli.common import console, device_option, err_console, show_path
+from marskit_cli.common import console, device_option, show_path
 
 
 def sweep(
@@ -41,8 +41,8 @@ def sweep(
     except ConfigError as exc:
         raise click.UsageError(str(exc)) from None
     except SweepInterrupted as exc:
-        err_console.print(f"marskit: {exc}: marskit sweep {spec} --out {folder}", highlight=False)
-        raise typer.Exit(130) from None
+        click.echo(f"marskit: {exc}: marskit sweep {spec} --out {folder}", err=True)
+        sys.exit(130)
     progress = result.progress
     summary = f"{progress.finished} trials run, {progress.skipped} already done, {progress.failed} failed"
     console.print(summary, highlight=False)
@@ -51,7 +51,7 @@ def sweep(
     if result.curves is not None:
         show_path("plot", result.curves)
     if progress.failed:
-        raise typer.Exit(1)
+        sys.exit(1)
 
 
 def _backend(name: str, address: str | None, workers: int, cpus: float, gpus: float) -> Any:

@@ -1,0 +1,61 @@
+"""The local backend end to end on tiny real trials: records as they finish, a failure that does not
+stop the sweep, skipping on a rerun, and a lost trial resuming from its checkpoint."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from marskit.artifacts import ArtifactStore
+from marskit.sweep import LocalBackend, plan_sweep, run_sweep, spec_from_dict
+from marskit.sweep.report import read_records
+from marskit.sweep.worker import execute
+from tests.sweep.helpers import tiny_spec
+
+
+@pytest.mark.slow
+def test_local_sweep_records_fails_one_skips_and_resumes(tmp_path) -> None:
+    # the mars trial's dataset is collected by a policy that does not exist: its collect fails
+    # twice (retried once), the representation and the mars trial are recorded failed, and the
+    # frameskip trials still run
+    values = tiny_spec(seeds=[0, 1])
+    values["pretrain"] = {**values["pretrain"], "dataset_policy": "no-such-policy:v1"}
+    spec = spec_from_dict(values)
+    out = tmp_path / "out"
+    seen = []
+    result = run_sweep(spec, out, LocalBackend(2), on_progress=lambda p: seen.append((p.finished, p.failed)))
+    records = read_records(out)
+    assert sorted((r["method"], r["seed"], r["status"]) for r in records.values()) == [
+        ("frameskip", 0, "ok"),
+        ("frameskip", 1, "ok"),
+        ("mars", 0, "failed"),
+        ("mars", 1, "failed"),
+    ]
+    failed = next(r for r in records.values() if r["status"] == "failed")
+    assert "its input" in failed["error"] and "no-such-policy" in failed["error"]
+    ok = [r for r in records.values() if r["status"] == "ok"]
+    for record in ok:
+        assert (
+            ArtifactStore().load(record["policy"], kind="policy").manifest["config"]["seed"] == record["seed"]
+        )
+        assert record["curve"] and record["best_return"] >= record["final_return"]
+    assert (2, 2) in seen  # results were counted as they arrived
+    tables = (out / "results.md").read_text()
+    assert "| TD3-frameskip | 2 |" in tables and "## failed trials" in tables
+    assert (out / "curves.png").stat().st_size > 0 and result.progress.failed == 2
+
+    # a rerun skips every finished trial (no worker starts); one whose line and policy are gone
+    # resumes its run from the checkpoint and finishes it again
+    again = run_sweep(spec_from_dict(tiny_spec(seeds=[0, 1], methods=["frameskip"])), out, LocalBackend(2))
+    assert (again.progress.skipped, again.progress.finished, again.progress.total) == (2, 0, 2)
+    lost = ok[0]
+    folder = ArtifactStore().resolve(lost["policy"])
+    for file in folder.iterdir():
+        file.unlink()
+    folder.rmdir()
+    trial = next(t for t in plan_sweep(spec).trials if t.name == lost["trial"])
+    redone = execute(trial)
+    assert redone["status"] == "ok" and redone["record"]["resumed_from"] == lost["run"]
+    assert redone["record"]["final_return"] == pytest.approx(lost["final_return"])
+    assert all(json.loads(line) for line in (out / "results.jsonl").read_text().splitlines())
