@@ -13,17 +13,14 @@ REF_HELP = "NAME, NAME:latest, NAME:vK or an artifact folder."
 
 
 def pack_command(
-    refs: list[str] = typer.Argument(..., help=f"Artifacts to pack ({REF_HELP}), then the archive FILE.tar."),
+    ref: str = typer.Argument(..., help=f"The artifact to pack: {REF_HELP}"),
+    file: Path = typer.Argument(..., help="The archive to write (a tar file).", dir_okay=False),
     with_parents: bool = typer.Option(
         False, "--with-parents", help="Also pack the lineage: parent artifacts and the dataset."
     ),
 ) -> None:
-    """Pack artifacts (with their hashes) into one tar archive, to unpack into another store."""
-    if len(refs) < 2:
-        raise typer.BadParameter("give at least one REF and the archive FILE.tar", param_hint="REFS")
-    *names, file = refs
-    entries = pack(names, Path(file), with_parents=with_parents)
-    for entry in entries:
+    """Pack an artifact (with its hashes) into one tar archive, to unpack into another store."""
+    for entry in pack([ref], file, with_parents=with_parents):
         console.print(f"packed {entry.type} [bold]{entry.ref}[/bold]")
     console.print(f"archive: [cyan]{file}[/cyan]")
 

@@ -48,7 +48,9 @@ def use_store(monkeypatch, tmp_path, name: str) -> None:
 
 def test_pack_with_parents_and_unpack_elsewhere_keeps_the_verified_lineage(tmp_path, monkeypatch) -> None:
     ref = make_lineage()
-    entries = pack([ref], tmp_path / "a.tar", with_parents=True)
+    packed = CliRunner().invoke(app, ["artifacts", "pack", ref, str(tmp_path / "a.tar"), "--with-parents"])
+    assert packed.exit_code == 0, packed.output
+    entries = pack([ref], tmp_path / "b.tar", with_parents=True)
     assert [(e.type, e.ref) for e in entries] == [
         ("artifact", "pol:v1"),
         ("artifact", "rep:v1"),
