@@ -20,7 +20,7 @@ from typing import Any
 
 import torch
 
-from marskit.home import marskit_home
+from marskit.core.home import marskit_home
 from marskit.sweep import LocalBackend, PretrainSpec, SweepProgress, SweepSpec, run_sweep
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from marskit.artifacts.pack import pack, unpack
+from marskit.archive import pack, unpack
 from marskit_cli.common import console
 
 REF_HELP = "NAME, NAME:latest, NAME:vK or an artifact folder."

@@ -10,7 +10,7 @@ import itertools
 from dataclasses import dataclass
 from typing import Any
 
-from marskit.config import config_from_dict, config_to_dict
+from marskit.core.config import config_from_dict, config_to_dict
 from marskit.errors import ConfigError
 from marskit.sweep import names
 from marskit.sweep.spec import SweepSpec
@@ -99,7 +99,7 @@ def _check_representation(ref: str, intervals: set[int]) -> None:
 def _pretrain_tasks(
     spec: SweepSpec, env_id: str, interval: int, variant: dict[str, Any], source: str
 ) -> tuple[Task, Task]:
-    from marskit import RepresentationConfig
+    from marskit.representation import RepresentationConfig
 
     pretrain = spec.pretrain
     dataset = names.dataset_id(env_id, pretrain.dataset_policy, pretrain.dataset_steps, pretrain.dataset_seed)
@@ -146,7 +146,7 @@ def _trial(
     inputs_of: tuple[str | None, str | None],
     source: str,
 ) -> Task:
-    from marskit import FinetuneConfig
+    from marskit.finetune import FinetuneConfig
 
     representation, dataset = inputs_of
     overrides = {**spec.finetune, **variant}

@@ -71,7 +71,7 @@ class RayBackend:
         return self._remote.remote(task, device, self._packed(task.inputs), self.scratch)
 
     def wait(self, handles: list[Any], timeout: float) -> list[tuple[Any, dict[str, Any]]]:
-        from marskit.artifacts.pack import unpack
+        from marskit.archive import unpack
 
         ray = self._ray
         ready, rest = ray.wait(handles, num_returns=1, timeout=timeout)
@@ -104,7 +104,7 @@ class RayBackend:
         if not inputs:
             return None
         if inputs not in self._inputs:
-            from marskit.artifacts.pack import pack_bytes
+            from marskit.archive import pack_bytes
             from marskit.data import ids
 
             refs = [ref for kind, ref in inputs if kind == "artifact"]

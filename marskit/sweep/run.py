@@ -139,8 +139,8 @@ def _representation_done(store: Any, task: Task) -> bool:
 
 def _recover(store: Any, trial: Task) -> dict[str, Any]:
     """A finished trial whose line was lost (Ctrl-C between the save and the write): from its manifest."""
-    from marskit.home import runs_root
-    from marskit.runs import Run
+    from marskit.core.home import runs_root
+    from marskit.core.runs import Run
 
     artifact = store.load(trial.name, kind="policy")
     metrics = artifact.manifest["metrics"]

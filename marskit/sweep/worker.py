@@ -58,19 +58,22 @@ def interruptible_worker() -> None:
 
 
 def latest_run(stage: str, name: str) -> str | None:
-    """The newest run of `name` with a checkpoint: an interrupted task resumes from it."""
-    from marskit.home import runs_root
+    """The newest unfinished run of `name` with a checkpoint: an interrupted task resumes from it."""
+    from marskit.core.home import runs_root
+    from marskit.core.runs import CHECKPOINT, RESULT
 
     root = runs_root()
     if not root.is_dir():
         return None
-    found = [p for p in root.glob(f"{stage}-{name}-*") if (p / "checkpoint").is_dir()]
+    found = [
+        p for p in root.glob(f"{stage}-{name}-*") if (p / CHECKPOINT).is_dir() and not (p / RESULT).is_file()
+    ]
     return max(found, key=lambda p: p.stat().st_mtime).name if found else None
 
 
 def _collect(task: Task, device: str) -> dict[str, Any]:
-    from marskit import collect
     from marskit.data import ids
+    from marskit.data.collect import collect
 
     params = task.params
     if not ids.exists(task.name):
@@ -86,22 +89,28 @@ def _collect(task: Task, device: str) -> dict[str, Any]:
 
 
 def _pretrain(task: Task, device: str) -> dict[str, Any]:
-    from marskit import RepresentationConfig, pretrain
-    from marskit.config import config_from_dict
+    from marskit.core.config import config_from_dict
+    from marskit.representation import RepresentationConfig, pretrain
 
-    config = config_from_dict(RepresentationConfig, task.params["config"])
     resume = None if task.fresh else latest_run("pretrain", task.name)
-    artifact = pretrain(task.params["dataset"], config, name=task.name, device=device, resume=resume)
+    if resume is not None:  # a resumed run keeps its own config, name and dataset
+        artifact = pretrain(None, resume=resume, device=device)
+    else:
+        config = config_from_dict(RepresentationConfig, task.params["config"])
+        artifact = pretrain(task.params["dataset"], config, name=task.name, device=device)
     return {"outputs": [["artifact", artifact.ref]], "resumed_from": resume}
 
 
 def _finetune(task: Task, device: str) -> dict[str, Any]:
-    from marskit import FinetuneConfig, finetune
-    from marskit.config import config_from_dict
+    from marskit.core.config import config_from_dict
+    from marskit.finetune import FinetuneConfig, finetune
 
-    config = config_from_dict(FinetuneConfig, task.params["config"])
     resume = None if task.fresh else latest_run("finetune", task.name)
-    result = finetune(task.params["representation"], config, name=task.name, device=device, resume=resume)
+    if resume is not None:  # a resumed run keeps its own config, name and representation version
+        result = finetune(None, resume=resume, device=device)
+    else:
+        config = config_from_dict(FinetuneConfig, task.params["config"])
+        result = finetune(task.params["representation"], config, name=task.name, device=device)
     curve = [(int(row["step"]), row["return_mean"]) for row in result.run.read_log("eval")]
     final = result.evaluation.mean_return
     record = {
@@ -130,7 +139,7 @@ def execute_in_scratch(
     back as a packed, hash-verified archive. The folder stays until the task succeeds, so an
     interrupted task that lands on the same node again resumes from its checkpoint.
     """
-    from marskit.artifacts.pack import pack_bytes, unpack
+    from marskit.archive import pack_bytes, unpack
 
     base = Path(
         scratch or os.environ.get("MARSKIT_SCRATCH") or Path(tempfile.gettempdir()) / "marskit-scratch"

@@ -11,7 +11,7 @@ TINY_FINETUNE = {
     "eval_episodes": 1,
     "checkpoint_every": 200,
     "buffer_size": 2000,
-    "td3": {"batch_size": 32, "hidden": [32, 32]},
+    "learner": {"batch_size": 32, "hidden": [32, 32]},
 }
 TINY_PRETRAIN = {
     "dataset_steps": 600,

@@ -1,5 +1,5 @@
 """The local backend end to end on tiny real trials: records as they finish, a failure that does not
-stop the sweep, skipping on a rerun, and a lost trial resuming from its checkpoint."""
+stop the sweep, skipping on a rerun, and an interrupted trial resuming from its checkpoint."""
 
 from __future__ import annotations
 
@@ -8,14 +8,17 @@ import json
 import pytest
 
 from marskit.artifacts import ArtifactStore
+from marskit.core.config import config_from_dict
+from marskit.errors import RunError
+from marskit.finetune import FinetuneConfig, finetune
 from marskit.sweep import LocalBackend, plan_sweep, run_sweep, spec_from_dict
 from marskit.sweep.report import read_records
-from marskit.sweep.worker import execute
+from marskit.sweep.worker import execute, latest_run
 from tests.sweep.helpers import tiny_spec
 
 
 @pytest.mark.slow
-def test_local_sweep_records_fails_one_skips_and_resumes(tmp_path) -> None:
+def test_local_sweep_records_a_failure_without_stopping_and_skips_on_rerun(tmp_path) -> None:
     # the mars trial's dataset is collected by a policy that does not exist: its collect fails
     # twice (retried once), the representation and the mars trial are recorded failed, and the
     # frameskip trials still run
@@ -45,17 +48,25 @@ def test_local_sweep_records_fails_one_skips_and_resumes(tmp_path) -> None:
     assert "| TD3-frameskip | 2 |" in tables and "## failed trials" in tables
     assert (out / "curves.png").stat().st_size > 0 and result.progress.failed == 2
 
-    # a rerun skips every finished trial (no worker starts); one whose line and policy are gone
-    # resumes its run from the checkpoint and finishes it again
+    # a rerun skips every finished trial (no worker starts)
     again = run_sweep(spec_from_dict(tiny_spec(seeds=[0, 1], methods=["frameskip"])), out, LocalBackend(2))
     assert (again.progress.skipped, again.progress.finished, again.progress.total) == (2, 0, 2)
-    lost = ok[0]
-    folder = ArtifactStore().resolve(lost["policy"])
-    for file in folder.iterdir():
-        file.unlink()
-    folder.rmdir()
-    trial = next(t for t in plan_sweep(spec).trials if t.name == lost["trial"])
-    redone = execute(trial)
-    assert redone["status"] == "ok" and redone["record"]["resumed_from"] == lost["run"]
-    assert redone["record"]["final_return"] == pytest.approx(lost["final_return"])
     assert all(json.loads(line) for line in (out / "results.jsonl").read_text().splitlines())
+
+
+@pytest.mark.slow
+def test_an_interrupted_trial_resumes_from_its_checkpoint(tmp_path) -> None:
+    spec = spec_from_dict(tiny_spec(methods=["frameskip"]))
+    trial = plan_sweep(spec).trials[0]
+
+    def stop(done: int, total: int, metrics: dict) -> None:
+        if done >= 250:
+            raise KeyboardInterrupt  # what Ctrl-C does in a worker
+
+    config = config_from_dict(FinetuneConfig, trial.params["config"])
+    with pytest.raises(RunError, match="interrupted"):
+        finetune(None, config, name=trial.name, device="cpu", progress=stop)
+    interrupted = latest_run("finetune", trial.name)
+    outcome = execute(trial)
+    assert outcome["status"] == "ok" and outcome["record"]["resumed_from"] == interrupted
+    assert latest_run("finetune", trial.name) is None  # finished: never resumed again

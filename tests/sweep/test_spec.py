@@ -63,7 +63,7 @@ def test_variants_multiply_trials_and_ideal_runs_once_for_all_schedules(tmp_path
     [
         ({"colour": "red"}, "unknown key(s) colour"),
         ({"envs": ["Hoppr-v5"]}, "unknown environment 'Hoppr-v5'"),
-        ({"methods": ["mars", "teleport"]}, "method 'teleport' is unknown"),
+        ({"methods": ["mars", "teleport"]}, "'teleport' is not one of mars"),
         ({"seeds": []}, "the grid is empty: `seeds` has no values"),
         ({"finetune": {"learning_rate": 1.0}}, "unknown key(s) learning_rate"),
         ({"finetune": {"seed": 3}}, "sets seed, which the grid sets"),

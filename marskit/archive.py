@@ -23,7 +23,7 @@ from typing import Any
 from marskit.artifacts.hashing import folder_fingerprint, sha256_file
 from marskit.artifacts.manifest import MANIFEST, read_manifest, verify_files
 from marskit.artifacts.store import ArtifactStore, check_name
-from marskit.atomic import staging_dir
+from marskit.core.atomic import staging_dir
 from marskit.errors import ArtifactError
 
 INDEX = "marskit-archive.json"

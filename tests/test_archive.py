@@ -8,8 +8,8 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
+from marskit.archive import pack, unpack
 from marskit.artifacts import ArtifactStore
-from marskit.artifacts.pack import pack, unpack
 from marskit.data.collect import collect
 from marskit.data.store import open_dataset
 from marskit.errors import ArtifactError
