@@ -98,8 +98,8 @@ def variant_label(records: list[dict[str, Any]]) -> Callable[[dict[str, Any]], s
     return label
 
 
-def write_report(out: Path, records: list[dict[str, Any]]) -> tuple[Path, Path | None]:
-    """`results.md` (one table per env, schedule and budget) and `curves.png`, from the records so far."""
+def write_report(out: Path, records: list[dict[str, Any]], plot: bool = True) -> tuple[Path, Path | None]:
+    """`results.md` (one table per env, schedule and budget) and (if `plot`) `curves.png`, so far."""
     out = Path(out)
     found = groups(records)
     label = variant_label(records)
@@ -113,7 +113,7 @@ def write_report(out: Path, records: list[dict[str, Any]]) -> tuple[Path, Path |
             )
         )
     tables = _atomic_write(out / TABLES, ("\n".join(sections) or "no finished trials yet\n").encode())
-    return tables, (plot_records(found, label, out / CURVES) if found else None)
+    return tables, (plot_records(found, label, out / CURVES) if found and plot else None)
 
 
 def plot_records(

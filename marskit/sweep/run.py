@@ -8,6 +8,7 @@ interrupted task from its checkpoint, and retries a failed one.
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +21,7 @@ from marskit.sweep.spec import SweepSpec
 
 log = logging.getLogger(__name__)
 ATTEMPTS = 2  # a failed task is retried once, from the start
+PLOT_EVERY_SECONDS = 30.0  # curves.png is redrawn at most this often while trials run (and at the end)
 
 
 class Backend(Protocol):
@@ -184,6 +186,7 @@ class _Scheduler:
         self.failed: dict[str, str] = {}
         self.attempts: dict[str, int] = {}
         self.interrupted: list[str] = []
+        self.plotted = 0.0
 
     def run(self) -> None:
         self._changed("start")
@@ -248,7 +251,9 @@ class _Scheduler:
         self.records[record["trial"]] = record
         write_records(self.out, list(self.records.values()))
         trials = {t.name for t in self.plan.trials}
-        write_report(self.out, [r for n, r in self.records.items() if n in trials])
+        plot = time.monotonic() - self.plotted >= PLOT_EVERY_SECONDS  # the driver shares the cores
+        write_report(self.out, [r for n, r in self.records.items() if n in trials], plot=plot)
+        self.plotted = time.monotonic() if plot else self.plotted
         if finished:
             self.progress.finished += 1
         else:
