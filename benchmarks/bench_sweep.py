@@ -4,7 +4,10 @@
 
 Each backend runs the same spec in fresh temporary stores. The speedup is the sum of the trials' own
 times (measured inside each worker) over the sweep's wall time; the overhead per trial is the slot
-time not spent in a trial, workers x wall - sum, divided by the number of trials.
+time not spent in a trial, workers x wall - sum, divided by the number of trials. It splits into
+the start (from the sweep's start to each worker's first trial: process start, imports, `ray.init`),
+the gaps between one worker's trials (the cost that grows with the number of trials), and the end
+(the last trial's end to the sweep's return: the last report, the workers' shutdown).
 """
 
 from __future__ import annotations
@@ -34,14 +37,26 @@ def measure(name: str, backend: object, values: dict, workers: int) -> str:
     with tempfile.TemporaryDirectory(prefix="mk-scaling-") as folder:
         os.environ["MARSKIT_HOME"] = f"{folder}/home"
         os.environ["MINARI_DATASETS_PATH"] = f"{folder}/minari"
-        started = time.perf_counter()
+        started, clock = time.perf_counter(), time.time()
         result = run_sweep(spec_from_dict(values), Path(folder) / "out", backend, device="cpu")
         wall = time.perf_counter() - started
-    own = [r["wall_seconds"] for r in result.records]
+    records = sorted(result.records, key=lambda r: r["started_at"])
+    own = [r["wall_seconds"] for r in records]
     overhead = (workers * wall - sum(own)) / len(own)
+    by_worker: dict[str, list[dict]] = {}
+    for record in records:
+        by_worker.setdefault(record["worker"], []).append(record)
+    first = [trials[0]["started_at"] - clock for trials in by_worker.values()]
+    gaps = [
+        b["started_at"] - (a["started_at"] + a["wall_seconds"])
+        for trials in by_worker.values()
+        for a, b in zip(trials, trials[1:], strict=False)
+    ]
+    end = clock + wall - max(r["started_at"] + r["wall_seconds"] for r in records)
     return (
         f"| {name} | {len(own)} | {wall:.1f} | {sum(own):.1f} | {min(own):.1f}-{max(own):.1f} | "
-        f"{sum(own) / wall:.2f}x | {overhead:.2f} |"
+        f"{sum(own) / wall:.2f}x | {overhead:.2f} | {sum(first) / len(first):.1f} | "
+        f"{sum(gaps) / max(len(gaps), 1):.2f} | {end:.1f} |"
     )
 
 
@@ -54,8 +69,11 @@ def main() -> None:
     args = parser.parse_args()
     values = spec(args.trials, args.steps)
     print(f"load average before: {os.getloadavg()[0]:.2f} (1 min), {os.getloadavg()[1]:.2f} (5 min)")
-    print("| backend | trials | wall s | sum of trial s | per trial s | speedup | overhead per trial s |")
-    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print(
+        "| backend | trials | wall s | sum of trial s | per trial s | speedup | overhead per trial s "
+        "| start s | gap between trials s | end s |"
+    )
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for name in args.backends:
         if name == "local":
             backend = LocalBackend(args.workers)

@@ -102,9 +102,12 @@ class Display:
         done = progress.finished + progress.failed
         if progress.record is not None:
             line = f"[{done + progress.skipped}/{progress.total}] {describe(progress.record)}"
+        elif progress.event.startswith("start"):
+            line = ""  # a trial's start shows in the running count
+        else:
+            line = progress.event  # datasets and representations made, retries, interruptions
+        if line:
             (self.bar.console if self.live else console).print(line, highlight=False, soft_wrap=True)
-        elif not progress.event.startswith(("start", "finetune")) and not self.live:
-            console.print(progress.event, highlight=False, soft_wrap=True)
         left = progress.total - progress.skipped - done
         elapsed = time.monotonic() - self.started
         eta = f"ETA {elapsed / done * left:.0f} s" if done and left else ""

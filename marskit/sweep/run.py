@@ -16,7 +16,7 @@ from typing import Any, Protocol
 
 from marskit.errors import ConfigError, MarskitError
 from marskit.sweep.plan import Plan, Task, plan_sweep
-from marskit.sweep.report import read_records, write_records, write_report
+from marskit.sweep.report import CURVES, RESULTS, read_records, write_records, write_report
 from marskit.sweep.spec import SweepSpec
 
 log = logging.getLogger(__name__)
@@ -100,8 +100,10 @@ def run_sweep(
     if scheduler.interrupted:
         raise SweepInterrupted(scheduler.interrupted_message())
     mine = [records[name] for name in records if name in trials]
-    tables, curves = write_report(out, mine)
-    write_records(out, list(records.values()))
+    tables, curves = write_report(out, mine, plot=scheduler.undrawn or not (out / CURVES).is_file())
+    curves = out / CURVES if (out / CURVES).is_file() else None
+    if recovered or not (out / RESULTS).is_file():
+        write_records(out, list(records.values()))
     return SweepResult(mine, out / "results.jsonl", tables, curves, progress)
 
 
@@ -187,6 +189,7 @@ class _Scheduler:
         self.attempts: dict[str, int] = {}
         self.interrupted: list[str] = []
         self.plotted = 0.0
+        self.undrawn = False  # a record arrived after curves.png was last drawn
 
     def run(self) -> None:
         self._changed("start")
@@ -213,7 +216,7 @@ class _Scheduler:
             self.waiting.discard(task.name)
             if task.kind == "finetune":
                 record = {**outcome["record"], "status": "ok", "error": None}
-                record["wall_seconds"] = outcome.get("wall_seconds")
+                record.update({k: outcome.get(k) for k in ("wall_seconds", "worker", "started_at")})
                 self._record(record, finished=True)
             self._changed(f"{task.kind} {task.name} done", self.records.get(task.name))
         elif status == "interrupted":
@@ -254,6 +257,7 @@ class _Scheduler:
         plot = time.monotonic() - self.plotted >= PLOT_EVERY_SECONDS  # the driver shares the cores
         write_report(self.out, [r for n, r in self.records.items() if n in trials], plot=plot)
         self.plotted = time.monotonic() if plot else self.plotted
+        self.undrawn = not plot
         if finished:
             self.progress.finished += 1
         else:

@@ -12,6 +12,7 @@ import os
 import re
 import shutil
 import signal
+import socket
 import tempfile
 import time
 from collections.abc import Iterator
@@ -31,7 +32,14 @@ def execute(task: Task, device: str = "cpu") -> dict[str, Any]:
     torch.set_num_threads(1)  # small networks: one thread per task, tasks side by side
     started = time.perf_counter()
     _state.update(running=True, interrupted=False)
-    outcome: dict[str, Any] = {"name": task.name, "kind": task.kind}
+    # where and when it ran: which node of a cluster, and the idle time between a worker's tasks
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    outcome: dict[str, Any] = {
+        "name": task.name,
+        "kind": task.kind,
+        "worker": worker,
+        "started_at": time.time(),
+    }
     try:
         outcome.update(_RUNNERS[task.kind](task, device), status="ok")
     except KeyboardInterrupt:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from typer.testing import CliRunner
 
 from marskit.artifacts import ArtifactStore
 from marskit.core.config import config_from_dict
@@ -14,7 +15,8 @@ from marskit.finetune import FinetuneConfig, finetune
 from marskit.sweep import LocalBackend, plan_sweep, run_sweep, spec_from_dict
 from marskit.sweep.report import read_records
 from marskit.sweep.worker import execute, latest_run
-from tests.sweep.helpers import tiny_spec
+from marskit_cli.main import app
+from tests.sweep.helpers import tiny_spec, write_toml
 
 
 @pytest.mark.slow
@@ -48,9 +50,13 @@ def test_local_sweep_records_a_failure_without_stopping_and_skips_on_rerun(tmp_p
     assert "| TD3-frameskip | 2 |" in tables and "## failed trials" in tables
     assert (out / "curves.png").stat().st_size > 0 and result.progress.failed == 2
 
-    # a rerun skips every finished trial (no worker starts)
-    again = run_sweep(spec_from_dict(tiny_spec(seeds=[0, 1], methods=["frameskip"])), out, LocalBackend(2))
-    assert (again.progress.skipped, again.progress.finished, again.progress.total) == (2, 0, 2)
+    # a rerun (here through the command) skips every finished trial: no worker starts
+    file = write_toml(tmp_path / "again.toml", tiny_spec(seeds=[0, 1], methods=["frameskip"]))
+    again = CliRunner().invoke(app, ["sweep", str(file), "--out", str(out)])
+    assert again.exit_code == 0, again.output
+    assert (
+        "0 trials run, 2 already done, 0 failed" in again.output and "| TD3-frameskip | 2 |" in again.output
+    )
     assert all(json.loads(line) for line in (out / "results.jsonl").read_text().splitlines())
 
 
