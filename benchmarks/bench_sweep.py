@@ -13,6 +13,7 @@ the gaps between one worker's trials (the cost that grows with the number of tri
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import tempfile
 import time
@@ -50,7 +51,7 @@ def measure(name: str, backend: object, values: dict, workers: int) -> str:
     gaps = [
         b["started_at"] - (a["started_at"] + a["wall_seconds"])
         for trials in by_worker.values()
-        for a, b in zip(trials, trials[1:], strict=False)
+        for a, b in itertools.pairwise(trials)
     ]
     end = clock + wall - max(r["started_at"] + r["wall_seconds"] for r in records)
     return (
