@@ -19,6 +19,9 @@ from marskit.sweep.plan import Task
 from marskit.sweep.worker import execute, interruptible_worker
 
 INTERRUPT_GRACE_SECONDS = 30.0
+# one thread per worker for the numerical libraries too (Ray sets the same for its workers): with
+# their default of one thread per core, two workers on two cores ran each trial 3x slower
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 class LocalBackend:
@@ -29,8 +32,13 @@ class LocalBackend:
             raise ConfigError(f"workers must be at least 1, got {workers}")
         self.slots = workers
         self._pool: futures.ProcessPoolExecutor | None = None
+        self._environ: dict[str, str | None] = {}
 
     def start(self) -> None:
+        # workers are spawned on demand while the pool is open and copy the environment then
+        self._environ = {key: os.environ.get(key) for key in ONE_THREAD}
+        for key, value in ONE_THREAD.items():
+            os.environ.setdefault(key, value)
         self._pool = futures.ProcessPoolExecutor(
             self.slots, mp_context=mp.get_context("spawn"), initializer=interruptible_worker
         )
@@ -66,3 +74,9 @@ class LocalBackend:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+        for key, value in self._environ.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+        self._environ = {}

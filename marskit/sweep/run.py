@@ -93,6 +93,7 @@ def run_sweep(
     try:
         scheduler.run()
     except KeyboardInterrupt:
+        scheduler.flush()
         backend.interrupt(list(scheduler.running))
         raise SweepInterrupted(scheduler.interrupted_message()) from None
     finally:
@@ -190,6 +191,7 @@ class _Scheduler:
         self.interrupted: list[str] = []
         self.plotted = 0.0
         self.undrawn = False  # a record arrived after curves.png was last drawn
+        self.unwritten = False  # a record is not in results.jsonl yet
 
     def run(self) -> None:
         self._changed("start")
@@ -197,6 +199,8 @@ class _Scheduler:
             self._submit_ready()
             for handle, outcome in self.backend.wait(list(self.running), timeout=0.5):
                 self._finished(self.running.pop(handle), outcome)
+            self._submit_ready()  # the freed slots first, then the files
+            self.flush()
 
     def _submit_ready(self) -> None:
         for task in list(self.pending):
@@ -252,16 +256,22 @@ class _Scheduler:
 
     def _record(self, record: dict[str, Any], finished: bool) -> None:
         self.records[record["trial"]] = record
+        self.unwritten = True
+        if finished:
+            self.progress.finished += 1
+        else:
+            self.progress.failed += 1
+
+    def flush(self) -> None:
+        """results.jsonl and results.md after every record; curves.png at most every 30 s."""
+        if not self.unwritten:
+            return
         write_records(self.out, list(self.records.values()))
         trials = {t.name for t in self.plan.trials}
         plot = time.monotonic() - self.plotted >= PLOT_EVERY_SECONDS  # the driver shares the cores
         write_report(self.out, [r for n, r in self.records.items() if n in trials], plot=plot)
         self.plotted = time.monotonic() if plot else self.plotted
-        self.undrawn = not plot
-        if finished:
-            self.progress.finished += 1
-        else:
-            self.progress.failed += 1
+        self.undrawn, self.unwritten = not plot, False
 
     def _changed(self, event: str, record: dict[str, Any] | None = None) -> None:
         self.progress.event, self.progress.record = event, record
