@@ -65,7 +65,9 @@ def bench(
         None, "--representation", help="MARS representation ref (default: collect and pretrain one)."
     ),
     workers: int = typer.Option(2, "--workers", min=1, help="Runs at once (one per core)."),
-    out: Path = typer.Option(Path("bench"), "--out", help="Folder for results.md and curves.png."),
+    out: Path = typer.Option(
+        Path("bench"), "--out", help="Folder for results.jsonl, results.md and curves.png."
+    ),
 ) -> None:
     """Compare methods over seeds: a markdown table of final returns and a learning-curve plot.
 

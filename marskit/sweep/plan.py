@@ -150,6 +150,8 @@ def _trial(
 
     representation, dataset = inputs_of
     overrides = {**spec.finetune, **variant}
+    if algo in spec.learners:  # this algo's own learner settings, over any [finetune] learner table
+        overrides["learner"] = {**overrides.get("learner", {}), **spec.learners[algo]}
     values = {"env_id": env_id, "method": method, "algo": algo, "steps": steps, "seed": seed, **overrides}
     if method != "ideal":
         values["schedule"] = schedule

@@ -60,6 +60,7 @@ class SweepSpec:
     pretrain_variants: tuple[dict[str, Any], ...] = ({},)  # each: RepresentationConfig fields over [pretrain]
     finetune: dict[str, Any] = field(default_factory=dict)  # FinetuneConfig fields for every trial
     finetune_variants: tuple[dict[str, Any], ...] = ({},)  # each: FinetuneConfig fields over [finetune]
+    learners: dict[str, dict[str, Any]] = field(default_factory=dict)  # per algo: its learner config fields
 
 
 def load_spec(file: Path) -> SweepSpec:
@@ -103,8 +104,17 @@ def spec_from_dict(values: dict[str, Any], source: str = "sweep spec") -> SweepS
         pretrain_variants=_tables(values.get("pretrain_variants", [{}]), f"{source}: pretrain_variants"),
         finetune=_table(values.get("finetune", {}), f"{source}: finetune"),
         finetune_variants=_tables(values.get("finetune_variants", [{}]), f"{source}: finetune_variants"),
+        learners={
+            k: _table(v, f"{source}: learners.{k}")
+            for k, v in _table(values.get("learners", {}), f"{source}: learners").items()
+        },
         **grid,
     )
+    stray = sorted(set(spec.learners) - set(spec.algos))
+    if stray:
+        raise ConfigError(
+            f"{source}: learners.{stray[0]} is set but {stray[0]!r} is not in algos {list(spec.algos)}"
+        )
     for key in ("envs", "seeds", "schedules", "methods", "algos", "steps", "pretrain_variants"):
         if not getattr(spec, key):
             raise ConfigError(f"{source}: the grid is empty: `{key}` has no values")

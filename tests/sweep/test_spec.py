@@ -58,6 +58,15 @@ def test_variants_multiply_trials_and_ideal_runs_once_for_all_schedules(tmp_path
     assert sum(t.params["config"]["method"] == "ideal" for t in plan.trials) == 2 * 2
 
 
+def test_each_algo_takes_its_own_learner_settings(tmp_path) -> None:
+    learners = {"td3": {"batch_size": 32}, "ppo": {"n_steps": 64}}
+    values = tiny_spec(algos=["td3", "ppo"], methods=["frameskip"], learners=learners)
+    del values["finetune"]["learner"]  # a [finetune] learner table would apply to both
+    plan = plan_sweep(load_spec(write_toml(tmp_path / "s.toml", values)))
+    learner = {t.params["config"]["algo"]: t.params["config"]["learner"] for t in plan.trials}
+    assert learner["ppo"]["n_steps"] == 64 and learner["td3"]["batch_size"] == 32
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [
@@ -68,6 +77,7 @@ def test_variants_multiply_trials_and_ideal_runs_once_for_all_schedules(tmp_path
         ({"finetune": {"learning_rate": 1.0}}, "unknown key(s) learning_rate"),
         ({"finetune": {"seed": 3}}, "sets seed, which the grid sets"),
         ({"schedules": ["sometimes:4"]}, "accepted forms"),
+        ({"learners": {"ddpg": {"tau": 0.01}}}, "'ddpg' is not in algos"),
     ],
 )
 def test_a_bad_spec_is_one_line_and_exit_2_before_anything_runs(tmp_path, change, message) -> None:
