@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
+import click
 import typer
 
 from marskit.bench import compare
 from marskit.plots import plot_runs
 from marskit.quickstart import QuickstartConfig
 from marskit.quickstart import quickstart as run_quickstart
+from marskit.sweep import SweepInterrupted
 from marskit_cli.artifacts import print_lineage
 from marskit_cli.common import console, progress_bar, show_path
+from marskit_cli.sweep import Display
 
 
 def plot(
@@ -61,31 +65,35 @@ def bench(
         None, "--representation", help="MARS representation ref (default: collect and pretrain one)."
     ),
     workers: int = typer.Option(2, "--workers", min=1, help="Runs at once (one per core)."),
-    out: Path = typer.Option(Path("bench"), "--out", help="Folder for results.md and curves.png."),
+    out: Path = typer.Option(
+        Path("bench"), "--out", help="Folder for results.jsonl, results.md and curves.png."
+    ),
 ) -> None:
-    """Compare methods over seeds: a markdown table of final returns and a learning-curve plot."""
+    """Compare methods over seeds: a markdown table of final returns and a learning-curve plot.
+
+    A preset of `marskit sweep`: run it again with the same --out and finished runs are skipped."""
     chosen = [m.strip() for m in methods.split(",") if m.strip()]
     unknown = sorted(set(chosen) - {"mars", "ideal", "frameskip", "advance"})
     if unknown:
         raise typer.BadParameter(f"unknown method(s) {', '.join(unknown)}", param_hint="--methods")
 
-    def report(record: dict) -> None:
-        console.print(
-            f"{record['method']} seed {record['seed']}: final return "
-            f"{record['final_return']:.0f} ({record['wall_seconds']:.0f} s)"
-        )
-
-    table, plot_path = compare(
-        env,
-        schedule,
-        chosen,
-        list(range(seeds)),
-        steps,
-        representation=representation,
-        workers=workers,
-        out=out,
-        on_record=report,
-    )
+    try:
+        with Display() as display:
+            table, plot_path = compare(
+                env,
+                schedule,
+                chosen,
+                list(range(seeds)),
+                steps,
+                representation=representation,
+                workers=workers,
+                out=out,
+                on_progress=display,
+            )
+    except SweepInterrupted as exc:
+        click.echo(f"marskit: {exc}: the same marskit bench command", err=True)
+        sys.exit(130)
     console.print(table)
     show_path("results", out / "results.md")
-    show_path("plot", plot_path)
+    if plot_path is not None:
+        show_path("plot", plot_path)
