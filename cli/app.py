@@ -73,8 +73,9 @@ def outcome(exc: BaseException, argv: list[str], group: click.Group | None = Non
     ):
         # A stage may turn the interrupt into its own error (finetune does): still an interrupt.
         terminated = isinstance(interrupt, Terminated)
+        said = str(exc) if isinstance(exc, MarskitError) else None
         return (143 if terminated else 130), interrupted_line(
-            "SIGTERM" if terminated else "SIGINT", argv, group
+            "SIGTERM" if terminated else "SIGINT", argv, group, said
         )
     if isinstance(exc, click.UsageError):
         hint = f" (see '{exc.ctx.command_path} --help')" if exc.ctx else ""
@@ -99,11 +100,17 @@ def _disk_full(exc: BaseException) -> bool:
     return any(text in str(exc) for text in ("No space left on device", "Disk quota exceeded"))
 
 
-def interrupted_line(signal_name: str, argv: list[str], group: click.Group | None = None) -> str:
-    """What an interrupt kept, and the command that continues where there is one."""
+def interrupted_line(
+    signal_name: str, argv: list[str], group: click.Group | None = None, said: str | None = None
+) -> str:
+    """What an interrupt kept, and the command that continues where there is one.
+
+    `said` is the message of a stage that turned the interrupt into its own error (a sweep
+    says which trials stopped); it is used when no run of this process can be named instead.
+    """
     run = last_opened_run()
     if run is None:
-        kept = "nothing was saved and nothing half-written was left"
+        kept = said or "nothing was saved and nothing half-written was left"
     elif run.checkpoint.is_dir():
         command = resume_command(argv, run.id, group, _stage(run))
         kept = f"run {run.id} keeps its last checkpoint; continue with: {command}"
