@@ -60,3 +60,30 @@ def print_lineage(chain: list[dict[str, Any]]) -> None:
         else:
             fingerprint = entry.get("fingerprint", "")[:16]
             console.print(f"{arrow}dataset [bold]{entry.get('id')}[/bold]  fingerprint {fingerprint}…")
+
+
+@app.command("push")
+def push_command(
+    ref: str = typer.Argument(..., help=REF_HELP),
+    repo_id: str = typer.Argument(..., help="Hub model repository, e.g. my-lab/hopper-c8."),
+    private: bool = typer.Option(False, "--private", help="Create the repository as private."),
+    revision: str | None = typer.Option(None, "--revision", help="Branch to push to (default main)."),
+) -> None:
+    """Upload a verified artifact (its files and model card) to the Hugging Face Hub (needs marskit[hub])."""
+    from marskit.artifacts.hub import push
+
+    url = push(ref, repo_id, private=private, revision=revision)
+    console.print(f"pushed {ref} to [cyan]{url}[/cyan]")
+
+
+@app.command("pull")
+def pull_command(
+    repo_id: str = typer.Argument(..., help="Hub model repository, e.g. my-lab/hopper-c8."),
+    revision: str | None = typer.Option(None, "--revision", help="Branch, tag or commit to download."),
+) -> None:
+    """Download an artifact from the Hub, verify every hash and import it (needs marskit[hub])."""
+    from marskit.artifacts.hub import pull
+
+    artifact, new = pull(repo_id, revision=revision)
+    verb = "imported" if new else "already in the store:"
+    console.print(f"{verb} [bold]{artifact.ref}[/bold] ({artifact.kind}) at {artifact.path}")

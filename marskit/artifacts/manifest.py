@@ -13,6 +13,8 @@ from marskit.errors import ArtifactError
 FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
 SELF_HASH = "manifest_sha256"
+# What a Hugging Face Hub snapshot adds beside the files it was given; never part of an artifact.
+HUB_EXTRAS = frozenset({".gitattributes", ".cache", ".huggingface"})
 
 
 def build_manifest(
@@ -77,9 +79,10 @@ def read_manifest(folder: Path) -> dict[str, Any]:
 
 
 def verify_files(folder: Path, manifest: dict[str, Any]) -> None:
-    """Every listed file exists with its recorded sha256, and nothing unlisted lies beside them."""
+    """Every listed file exists with its recorded sha256, and nothing unlisted lies beside them
+    (except what a Hub snapshot adds: `.gitattributes`, `.cache/`, `.huggingface/`)."""
     listed = manifest.get("files", {})
-    present = {p.name for p in folder.iterdir() if p.name != MANIFEST}
+    present = {p.name for p in folder.iterdir() if p.name != MANIFEST and p.name not in HUB_EXTRAS}
     for name in sorted(set(listed) - present):
         raise ArtifactError(f"{folder / name} is missing: the artifact is incomplete")
     for name in sorted(present - set(listed)):

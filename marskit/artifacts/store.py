@@ -16,6 +16,7 @@ from typing import Any
 import torch
 from safetensors.torch import load_file, save_file
 
+from marskit.artifacts.card import CARD, model_card
 from marskit.artifacts.hashing import sha256_file
 from marskit.artifacts.manifest import (
     MANIFEST,
@@ -99,6 +100,17 @@ class ArtifactStore:
             (tmp / CONFIG).write_text(json.dumps(model_config, indent=2, sort_keys=True) + "\n")
             version = max(self.versions(name), default=0) + 1
             while True:
+                card = model_card(
+                    kind=kind,
+                    name=name,
+                    version=version,
+                    model_config=model_config,
+                    config=config,
+                    metrics=metrics or {},
+                    environment=environment or {},
+                    parents=parents or [],
+                )
+                (tmp / CARD).write_text(card)  # listed and hashed by the manifest like any file
                 manifest = build_manifest(
                     kind=kind,
                     name=name,

@@ -38,7 +38,7 @@ def test_round_trip_restores_tensors_config_and_manifest() -> None:
     manifest = loaded.manifest
     assert manifest == saved.manifest
     assert manifest["format_version"] == FORMAT_VERSION
-    assert set(manifest["files"]) == {"config.json", "model.safetensors"}
+    assert set(manifest["files"]) == {"README.md", "config.json", "model.safetensors"}
     assert manifest["config"] == {"steps": 10, "lr": 1e-4}
     assert manifest["created"].endswith("Z")
     assert manifest["parents"][0]["id"] == "hopper/random-v0"
