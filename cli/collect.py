@@ -31,6 +31,15 @@ def collect_command(
         None, "--recipe", exists=True, dir_okay=False, help="A dataset recipe (datasets/*.toml)."
     ),
     config_file: Path | None = config_option(),
+    author: str | None = typer.Option(None, "--author", help="Minari author [default: $MARSKIT_AUTHOR]."),
+    author_email: str | None = typer.Option(
+        None, "--author-email", help="Minari author email [default: $MARSKIT_AUTHOR_EMAIL]."
+    ),
+    code_permalink: str | None = typer.Option(
+        None,
+        "--code-permalink",
+        help="Link to the code that made the data [default: $MARSKIT_CODE_PERMALINK].",
+    ),
 ) -> None:
     """Collect a Minari dataset with a collection policy (never overwrites an existing id)."""
     options = {
@@ -42,6 +51,9 @@ def collect_command(
         "dataset_id": dataset_id,
         "num_envs": num_envs,
         "description": description,
+        "author": author,
+        "author_email": author_email,
+        "code_permalink": code_permalink,
     }
     config = build_config(recipe, config_file, options)
     check_collect(config).close()  # a taken id or a bad policy fails before the progress bar

@@ -22,6 +22,8 @@ from marskit import __version__
 from marskit.artifacts.hashing import folder_fingerprint
 from marskit.data import ids
 from marskit.data.episodes import Episode
+from marskit.data.goals import record_dict_observations, stored_spaces
+from marskit.data.metadata import ENV_DEFAULTS, eval_env_spec, provenance_default, requirements
 from marskit.data.policies import env_kwargs_for, make_policy
 from marskit.data.rollout import Budget, run_episodes
 from marskit.data.summary import DatasetSummary, summarize
@@ -45,6 +47,9 @@ class CollectConfig:
     seed: int = 0  # seeds the environments and the policies
     num_envs: int = 1  # worker processes
     description: str | None = None  # stored in the dataset's metadata
+    author: str | None = None  # Minari's author (default: $MARSKIT_AUTHOR)
+    author_email: str | None = None  # Minari's author_email (default: $MARSKIT_AUTHOR_EMAIL)
+    code_permalink: str | None = None  # Minari's code_permalink (default: $MARSKIT_CODE_PERMALINK)
 
     def __post_init__(self) -> None:
         if (self.steps is None) == (self.episodes is None):
@@ -69,7 +74,7 @@ def collect_worker(
     env_id: str, policy: str, budget: Budget, seed: int, worker: int, reports: Any = None
 ) -> list[Episode]:
     """Worker w's episodes; `reports` (a queue, or a callable in-process) receives its progress."""
-    env = make_env(env_id, **env_kwargs_for(policy))
+    env, recorder = record_dict_observations(make_env(env_id, **env_kwargs_for(policy)))
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(worker,)))
     agent = make_policy(policy, env, rng)
     if reports is None:
@@ -82,7 +87,8 @@ def collect_worker(
             reports.put((worker, steps, episodes))
 
     try:
-        return run_episodes(env, agent, budget, seed + worker, report)
+        episodes = run_episodes(env, agent, budget, seed + worker, report)
+        return episodes if recorder is None else recorder.attach(episodes)
     finally:
         env.close()
 
@@ -154,9 +160,13 @@ def collect(
     num_envs: int = 1,
     description: str | None = None,
     progress: ProgressCallback | None = None,
+    **provenance: str | None,
 ) -> DatasetSummary:
-    """Collect `steps` steps or `episodes` episodes into the new Minari dataset `dataset_id`."""
-    config = CollectConfig(env_id, dataset_id, policy, steps, episodes, seed, num_envs, description)
+    """Collect `steps` steps or `episodes` episodes into the new Minari dataset `dataset_id`;
+    `provenance` takes `author`, `author_email` and `code_permalink`."""
+    config = CollectConfig(
+        env_id, dataset_id, policy, steps, episodes, seed, num_envs, description, **provenance
+    )
     return collect_from_config(config, progress)
 
 
@@ -194,12 +204,13 @@ def collect_from_config(config: CollectConfig, progress: ProgressCallback | None
     description = config.description or (
         f"{config.env_id}, {config.policy} policy, seed {config.seed}, collected by marskit collect"
     )
+    observation_space, action_space, spec = stored_spaces(env)  # the env's own (a Dict for mazes)
     folder = write_dataset(
         config.dataset_id,
         episodes,
         env=env,
-        observation_space=env.observation_space,  # flat even for goal-Dict envs
-        action_space=env.action_space,
+        observation_space=observation_space,
+        action_space=action_space,
         algorithm_name=config.policy,
         description=description,
         seeds=seeds,
@@ -208,8 +219,20 @@ def collect_from_config(config: CollectConfig, progress: ProgressCallback | None
             "num_envs": config.num_envs,
             "collected_by": f"marskit {__version__}",
         },
+        provenance=_provenance(config, env, spec),
     )
     env.close()
     return summarize(
         config.dataset_id, episodes, describe_spaces(env, config.env_id), folder_fingerprint(folder)
     )
+
+
+def _provenance(config: CollectConfig, env: gym.Env, spec: Any) -> dict[str, Any]:
+    """Minari's optional metadata: who collected it (option or environment default), what rebuilds
+    the env, and the env evaluation should use."""
+    given = {field: getattr(config, field) or provenance_default(field) for field in ENV_DEFAULTS}
+    return {
+        **{k: v for k, v in given.items() if v is not None},
+        "requirements": requirements(spec),
+        "eval_env": eval_env_spec(env, spec),
+    }

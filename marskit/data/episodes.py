@@ -16,6 +16,8 @@ class Episode:
     rewards: np.ndarray  # (T,) float
     terminations: np.ndarray  # (T,) bool
     truncations: np.ndarray  # (T,) bool
+    # a goal env's own Dict observations (each (T + 1, ...)), kept by collection for the dataset
+    dict_observations: dict[str, np.ndarray] | None = None
 
     def __len__(self) -> int:
         return len(self.actions)

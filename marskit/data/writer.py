@@ -25,6 +25,7 @@ from minari.namespace import create_namespace, list_local_namespaces
 from marskit.atomic import staging_dir
 from marskit.data import ids
 from marskit.data.episodes import Episode
+from marskit.data.goals import stored_spaces
 from marskit.errors import DatasetError
 
 log = logging.getLogger(__name__)
@@ -64,13 +65,30 @@ def _write_episodes(file: Path, episodes: Sequence[Episode], seeds: Sequence[int
             if seed is not None:
                 group.attrs["seed"] = seed
             group.attrs["total_steps"] = len(episode)
-            for name in _FIELDS:
-                array = np.ascontiguousarray(getattr(episode, name))
-                if array.dtype not in types:
-                    types[array.dtype] = h5py.h5t.py_create(array.dtype, logical=True)
-                space = h5py.h5s.create_simple(array.shape)
-                dataset = h5py.h5d.create(group.id, name.encode(), types[array.dtype], space, dcpl=creation)
-                dataset.write(h5py.h5s.ALL, h5py.h5s.ALL, array)
+            group.create_group("infos")  # Minari's layout has one; marskit records no step infos
+            arrays = {name: getattr(episode, name) for name in _FIELDS}
+            if episode.dict_observations is not None:  # a goal env's own observations, as a group
+                del arrays["observations"]
+                observations = group.create_group("observations", track_order=True)
+                for key, values in episode.dict_observations.items():
+                    _write_array(observations, key, values, types, creation)
+            for name, values in arrays.items():
+                _write_array(group, name, values, types, creation)
+
+
+def _write_array(
+    group: h5py.Group,
+    name: str,
+    values: np.ndarray,
+    types: dict[np.dtype, h5py.h5t.TypeID],
+    creation: h5py.h5p.PropDCID,
+) -> None:
+    array = np.ascontiguousarray(values)
+    if array.dtype not in types:
+        types[array.dtype] = h5py.h5t.py_create(array.dtype, logical=True)
+    space = h5py.h5s.create_simple(array.shape)
+    dataset = h5py.h5d.create(group.id, name.encode(), types[array.dtype], space, dcpl=creation)
+    dataset.write(h5py.h5s.ALL, h5py.h5s.ALL, array)
 
 
 def write_dataset(
@@ -78,17 +96,20 @@ def write_dataset(
     episodes: Sequence[Episode],
     *,
     env: gym.Env | None,
-    observation_space: gym.spaces.Box,
+    observation_space: gym.Space,
     action_space: gym.spaces.Box,
     algorithm_name: str,
     description: str,
     seeds: Sequence[int | None] | None = None,
     extra_metadata: dict[str, Any] | None = None,
+    provenance: dict[str, Any] | None = None,
 ) -> Path:
     """Write `episodes` as dataset `dataset_id` in Minari's store and return its folder.
 
-    `env` supplies the recorded env spec (None for imports without an environment); the spaces are
-    given explicitly because observations are stored flat even where the env's are a Dict.
+    `env` supplies the recorded env spec, without marskit's wrappers (None for imports without an
+    environment); the spaces are given explicitly: the stored observations are the env's own Dict
+    where episodes carry `dict_observations`, else flat. `provenance` holds Minari's optional
+    arguments (`eval_env`, `author`, `author_email`, `code_permalink`, `requirements`).
     """
     ids.require_free(dataset_id)
     if not episodes:
@@ -103,12 +124,13 @@ def write_dataset(
             dataset = minari.create_dataset_from_buffers(
                 dataset_id,
                 [],
-                env=env,
+                env=None if env is None else stored_spaces(env)[2],
                 observation_space=observation_space,
                 action_space=action_space,
                 algorithm_name=algorithm_name,
                 description=description,
                 data_format="hdf5",
+                **(provenance or {}),
             )
             data = staged / dataset_id / "data"
             _write_episodes(data / "main_data.hdf5", episodes, seeds or [None] * len(episodes))

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import minari
 import numpy as np
 import pytest
@@ -109,11 +113,63 @@ def test_a_failure_midway_leaves_nothing(monkeypatch: pytest.MonkeyPatch) -> Non
     assert "tests/broken-v0" not in minari.list_local_datasets()
 
 
-def test_pointmaze_is_stored_flat_with_the_env_spec() -> None:
+def test_pointmaze_stores_the_envs_own_dict_observations() -> None:
     collect("PointMaze_UMaze-v3", "waypoint", steps=120, episodes=None, seed=0, dataset_id="tests/maze-v0")
-    loaded = open_dataset("tests/maze-v0")
+    loaded = open_dataset("tests/maze-v0")  # marskit flattens at load time: observation ++ goal
     assert loaded.environment["obs_dim"] == 6 and loaded.environment["id"] == "PointMaze_UMaze-v3"
     dataset = minari.load_dataset("tests/maze-v0")
-    assert dataset.observation_space.shape == (6,)
+    assert set(dataset.observation_space.spaces) == {"observation", "desired_goal", "achieved_goal"}
+    raw = next(iter(dataset.iterate_episodes()))
+    flat = np.concatenate([raw.observations["observation"], raw.observations["desired_goal"]], axis=1)
+    assert np.array_equal(loaded.episodes[0].observations, flat)
+    assert np.array_equal(raw.observations["achieved_goal"], raw.observations["observation"][:, :2])
+    assert raw.infos == {}  # an (empty) infos group per episode, as Minari writes one
     assert dataset.env_spec.kwargs["continuing_task"] is True
     assert dataset.env_spec.kwargs["reset_target"] is True
+    assert dataset.env_spec.additional_wrappers == ()  # nothing of marskit in the stored spec
+    evaluation = dataset.storage.metadata["eval_env_spec"]
+    assert '"continuing_task": false' in evaluation and '"reset_target": false' in evaluation
+    assert any(r.startswith("gymnasium-robotics>=") for r in dataset.storage.metadata["requirements"])
+
+
+REBUILD = """
+import sys
+sys.modules["marskit"] = None  # importing marskit now fails: Minari must manage alone
+import minari, numpy as np
+dataset = minari.load_dataset("tests/maze-v0")
+env = dataset.recover_environment()
+obs, _ = env.reset(seed=0)
+first = next(iter(dataset.iterate_episodes())).observations
+assert all(np.array_equal(obs[k], first[k][0]) for k in obs), "the rebuilt env starts where the data does"
+evaluation = dataset.recover_environment(eval_env=True)
+print(type(env.unwrapped).__name__, evaluation.unwrapped.continuing_task, evaluation.unwrapped.reset_target)
+"""
+
+
+def test_minari_rebuilds_the_pointmaze_env_without_marskit() -> None:
+    collect("PointMaze_UMaze-v3", "random", steps=50, episodes=None, seed=0, dataset_id="tests/maze-v0")
+    result = subprocess.run([sys.executable, "-c", REBUILD], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.split() == ["PointMazeEnv", "False", "False"]
+
+
+def test_minari_show_prints_author_and_permalink(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MARSKIT_AUTHOR", "Ada Lab")  # a lab default ...
+    monkeypatch.setenv("MARSKIT_CODE_PERMALINK", "https://example.org/lab/code")
+    collect(
+        "Hopper-v5",
+        "random",
+        steps=30,
+        episodes=None,
+        seed=0,
+        dataset_id="tests/hopper-v0",
+        author_email="ada@example.org",  # ... and one given for this dataset
+    )
+    minari_cli = Path(sys.executable).parent / "minari"
+    result = subprocess.run(
+        [str(minari_cli), "show", "tests/hopper-v0"], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    for expected in ("Ada Lab", "ada@example.org", "https://example.org/lab/code", "Evaluation Environment"):
+        assert expected in result.stdout
+    assert "Not provided" not in result.stdout
