@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from marskit.bench import compare
+from marskit.extras import install_hint
 from marskit.plots import plot_runs
 from marskit.quickstart import QuickstartConfig
 from marskit.quickstart import quickstart as run_quickstart
@@ -48,7 +49,10 @@ def quickstart(
         f"evaluation return {evaluation.mean_return:.1f} ± {evaluation.std_return:.1f} "
         f"over {len(evaluation.returns)} episodes (constant:8)"
     )
-    show_path("learning curve", result.plot)
+    if result.plot is not None:
+        show_path("learning curve", result.plot)
+    else:
+        console.print(f"no learning curve: plotting needs matplotlib ({install_hint('matplotlib')})")
 
 
 def bench(

@@ -10,6 +10,7 @@ import numpy as np
 
 from marskit.artifacts import ArtifactStore
 from marskit.errors import ArtifactError, RunError
+from marskit.extras import require
 from marskit.home import runs_root
 from marskit.runs import Run
 
@@ -80,8 +81,7 @@ def curves(runs: list[Run]) -> list[Curve]:
 
 
 def plot_curves(found: list[Curve], title: str, out: Path) -> Path:
-    import matplotlib
-
+    matplotlib = require("matplotlib", "plotting learning curves")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

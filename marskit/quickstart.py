@@ -14,6 +14,7 @@ from marskit.data.ids import next_free_id
 from marskit.data.store import list_datasets
 from marskit.envs import parse_schedule
 from marskit.evaluation import EvaluationResult, evaluate
+from marskit.extras import available
 from marskit.finetune import FinetuneConfig, finetune
 from marskit.home import marskit_home
 from marskit.plots import plot_runs
@@ -44,7 +45,7 @@ class QuickstartResult:
     policy: Artifact
     evaluation: EvaluationResult
     lineage: list[dict[str, Any]]
-    plot: Path
+    plot: Path | None  # None without matplotlib (the plot extra)
 
 
 def quickstart(config: QuickstartConfig, stage: Stage) -> QuickstartResult:
@@ -84,6 +85,8 @@ def quickstart(config: QuickstartConfig, stage: Stage) -> QuickstartResult:
     with stage("finetune", "env steps") as progress:
         result = finetune(representation.ref, ft_config, name=f"quickstart-{name}-mars", progress=progress)
     evaluation = evaluate(result.artifact.ref, episodes=config.eval_episodes)
-    plot = plot_runs([result.run.id], marskit_home() / "quickstart" / "learning-curve.png")
+    plot = None  # the curve needs the plot extra; the pipeline itself does not
+    if available("matplotlib"):
+        plot = plot_runs([result.run.id], marskit_home() / "quickstart" / "learning-curve.png")
     lineage = ArtifactStore().lineage(result.artifact.ref)
     return QuickstartResult(dataset_id, representation, result.artifact, evaluation, lineage, plot)

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import csv
+import functools
 import json
+import logging
 import secrets
 from collections.abc import Callable
 from datetime import UTC, datetime
@@ -11,7 +13,11 @@ from pathlib import Path
 from typing import Any
 
 from marskit.errors import RunError
+from marskit.extras import install_hint
 from marskit.home import ensure_writable, runs_root
+from marskit.provenance import run_provenance
+
+log = logging.getLogger(__name__)
 
 CONFIG = "config.json"
 CHECKPOINT = "checkpoint"
@@ -39,7 +45,10 @@ class Run:
         path = root / f"{stage}-{name}-{stamp}-{secrets.token_hex(2)}"
         path.mkdir()
         (path / CONFIG).write_text(
-            json.dumps({"stage": stage, "name": name, "config": config, **recorded}, indent=2)
+            json.dumps(
+                {"stage": stage, "name": name, "config": config, "code": run_provenance(), **recorded},
+                indent=2,
+            )
         )
         return cls(path)
 
@@ -74,8 +83,9 @@ class Run:
                 writer.writerow(["step", *metrics])
             writer.writerow([step, *(f"{v:.6g}" for v in metrics.values())])
         tensorboard = self._tensorboard()
-        for key, value in metrics.items():
-            tensorboard.add_scalar(f"{group}/{key}", value, step)
+        if tensorboard is not None:
+            for key, value in metrics.items():
+                tensorboard.add_scalar(f"{group}/{key}", value, step)
 
     def read_log(self, group: str) -> list[dict[str, float]]:
         file = self.path / f"{group}.csv"
@@ -97,10 +107,17 @@ class Run:
             self._writer = None
 
     def _tensorboard(self) -> Any:
+        """The run's SummaryWriter, or None without the tensorboard extra (the CSV files stay)."""
         if self._writer is None:
             try:
                 from torch.utils.tensorboard import SummaryWriter
-            except ImportError as exc:  # pragma: no cover - tensorboard is a dependency
-                raise RunError(f"tensorboard logging is unavailable: {exc}") from None
+            except ImportError:
+                _warn_no_tensorboard()
+                return None
             self._writer = SummaryWriter(log_dir=str(self.path / "tensorboard"))
         return self._writer
+
+
+@functools.cache
+def _warn_no_tensorboard() -> None:
+    log.warning("tensorboard is not installed: runs log CSV files only (%s)", install_hint("tensorboard"))

@@ -17,21 +17,39 @@ import gymnasium as gym
 import numpy as np
 
 from marskit.errors import CompatibilityError, ConfigError
+from marskit.extras import MissingExtraError, install_hint
 
 _registered = False
+# ids of gymnasium-robotics envs, which need the maze extra
+_ROBOTICS_PREFIXES = (
+    "PointMaze",
+    "AntMaze",
+    "Fetch",
+    "HandManipulate",
+    "HandReach",
+    "Adroit",
+    "FrankaKitchen",
+)
 
 
-def register_robotics() -> None:
-    """Register gymnasium-robotics environments once (quietly: its import warns about Adroit)."""
+def register_robotics() -> bool:
+    """Register gymnasium-robotics environments once (quietly: its import warns about Adroit).
+
+    False if gymnasium-robotics (the maze extra) is not installed.
+    """
     global _registered
     if not _registered:
         # its import prints a notice about Adroit rewards to stderr, unrelated to marskit's envs
         with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
             warnings.simplefilter("ignore")
-            import gymnasium_robotics
+            try:
+                import gymnasium_robotics
+            except ImportError:
+                return False
 
         gym.register_envs(gymnasium_robotics)
         _registered = True
+    return True
 
 
 def flatten_observation(observation: Any) -> np.ndarray:
@@ -62,7 +80,8 @@ class FlattenGoalObservation(gym.ObservationWrapper, gym.utils.RecordConstructor
 
 def make_env(env_id: str, **kwargs: Any) -> gym.Env:
     """`gym.make(env_id)` with a flat Box observation and a Box action space, or a clear error."""
-    register_robotics()
+    if not register_robotics() and env_id.startswith(_ROBOTICS_PREFIXES) and env_id not in gym.registry:
+        raise MissingExtraError(f"{env_id} is a gymnasium-robotics env: {install_hint('gymnasium_robotics')}")
     try:
         env = gym.make(env_id, **kwargs)
     except gym.error.Error as exc:
