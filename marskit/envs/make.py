@@ -80,7 +80,7 @@ class FlattenGoalObservation(gym.ObservationWrapper, gym.utils.RecordConstructor
 
 def make_env(env_id: str, **kwargs: Any) -> gym.Env:
     """`gym.make(env_id)` with a flat Box observation and a Box action space, or a clear error."""
-    if not register_robotics() and env_id.startswith(_ROBOTICS_PREFIXES) and env_id not in gym.registry:
+    if not register_robotics() and env_id.startswith(_ROBOTICS_PREFIXES):
         raise MissingExtraError(f"{env_id} is a gymnasium-robotics env: {install_hint('gymnasium_robotics')}")
     try:
         env = gym.make(env_id, **kwargs)

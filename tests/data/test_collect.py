@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 from marskit.artifacts.hashing import sha256_file
 from marskit.data import ids, writer
 from marskit.data.collect import collect
+from marskit.data.episodes import Episode
 from marskit.data.store import open_dataset
 from marskit.envs.make import make_env
 from marskit.errors import ConfigError, DatasetError
@@ -173,3 +174,32 @@ def test_minari_show_prints_author_and_permalink(monkeypatch: pytest.MonkeyPatch
     for expected in ("Ada Lab", "ada@example.org", "https://example.org/lab/code", "Evaluation Environment"):
         assert expected in result.stdout
     assert "Not provided" not in result.stdout
+
+
+def test_flat_pointmaze_datasets_of_marskit_0_1_still_load(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Before goal envs kept their Dict, a maze dataset was flat, its spec naming marskit's wrapper."""
+    env = make_env("PointMaze_UMaze-v3")
+    monkeypatch.setattr(writer, "stored_spaces", lambda e: (e.observation_space, e.action_space, e.spec))
+    obs, _ = env.reset(seed=0)
+    observations, actions = [obs], []
+    for _ in range(5):
+        actions.append(env.action_space.sample().astype(np.float32))
+        observations.append(env.step(actions[-1])[0])
+    flags = np.zeros(5, dtype=bool)
+    episode = Episode(np.array(observations), np.array(actions), np.zeros(5), flags, flags | [0, 0, 0, 0, 1])
+    writer.write_dataset(
+        "tests/old-maze-v0",
+        [episode],
+        env=env,
+        observation_space=env.observation_space,
+        action_space=env.action_space,
+        algorithm_name="random",
+        description="as marskit 0.1 wrote it",
+    )
+    assert (
+        "marskit.envs.make:FlattenGoalObservation"
+        in minari.load_dataset("tests/old-maze-v0").storage.metadata["env_spec"]
+    )
+    loaded = open_dataset("tests/old-maze-v0")
+    assert np.array_equal(loaded.episodes[0].observations, episode.observations)
+    assert loaded.environment["id"] == "PointMaze_UMaze-v3" and loaded.environment["obs_dim"] == 6
