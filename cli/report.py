@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from marskit.bench import compare
-from marskit.extras import install_hint
+from marskit.core.extras import install_hint
 from marskit.plots import plot_runs
 from marskit.quickstart import QuickstartConfig
 from marskit.quickstart import quickstart as run_quickstart

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from marskit.provenance import run_provenance
-from marskit.runs import Run
+from marskit.core.provenance import run_provenance
+from marskit.core.runs import Run
 from marskit_cli.common import PlainProgress
 
 MARSKIT = Path(sys.executable).parent / "marskit"

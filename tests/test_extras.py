@@ -8,9 +8,9 @@ import sys
 import pytest
 from typer.testing import CliRunner
 
+from marskit.core.runs import Run, _warn_no_tensorboard
 from marskit.envs import make
 from marskit.errors import MarskitError
-from marskit.runs import Run, _warn_no_tensorboard
 from marskit_cli.main import app
 
 
@@ -41,7 +41,7 @@ def test_runs_without_tensorboard_log_csv_and_warn_once(
     missing(monkeypatch, "torch.utils.tensorboard")
     _warn_no_tensorboard.cache_clear()
     run = Run.create("pretrain", "x", {})
-    with caplog.at_level(logging.WARNING, logger="marskit.runs"):
+    with caplog.at_level(logging.WARNING, logger="marskit.core.runs"):
         run.log("train", 1, {"loss": 1.0})
         run.log("train", 2, {"loss": 0.5})
     _warn_no_tensorboard.cache_clear()

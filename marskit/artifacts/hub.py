@@ -21,9 +21,9 @@ from typing import Any
 
 from marskit.artifacts.manifest import MANIFEST, read_manifest, verify_files
 from marskit.artifacts.store import Artifact, ArtifactStore, check_name
-from marskit.atomic import staging_dir
+from marskit.core.atomic import staging_dir
+from marskit.core.extras import require
 from marskit.errors import ArtifactError
-from marskit.extras import require
 
 log = logging.getLogger(__name__)
 

@@ -16,8 +16,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from marskit.errors import CompatibilityError, ConfigError
-from marskit.extras import MissingExtraError, install_hint
+from marskit.errors import CompatibilityError, ConfigError, MissingExtraError
 
 _registered = False
 # ids of gymnasium-robotics envs, which need the maze extra
@@ -81,7 +80,7 @@ class FlattenGoalObservation(gym.ObservationWrapper, gym.utils.RecordConstructor
 def make_env(env_id: str, **kwargs: Any) -> gym.Env:
     """`gym.make(env_id)` with a flat Box observation and a Box action space, or a clear error."""
     if not register_robotics() and env_id.startswith(_ROBOTICS_PREFIXES):
-        raise MissingExtraError(f"{env_id} is a gymnasium-robotics env: {install_hint('gymnasium_robotics')}")
+        raise MissingExtraError(f'{env_id} is a gymnasium-robotics env: pip install "marskit[maze]"')
     try:
         env = gym.make(env_id, **kwargs)
     except gym.error.Error as exc:

@@ -5,7 +5,9 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-from marskit.errors import MarskitError
+from marskit.errors import MissingExtraError
+
+__all__ = ["EXTRAS", "MissingExtraError", "available", "install_hint", "require"]
 
 EXTRAS = {
     "matplotlib": "plot",
@@ -14,10 +16,6 @@ EXTRAS = {
     "huggingface_hub": "hub",
 }
 """The top-level module of each optional dependency and the extra (`marskit[EXTRA]`) that brings it."""
-
-
-class MissingExtraError(MarskitError):
-    """An optional dependency is not installed; the message names the pip command that adds it."""
 
 
 def install_hint(module: str) -> str:

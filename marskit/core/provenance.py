@@ -7,13 +7,14 @@ the code that produced it. The commit is read only when marskit itself runs from
 
 from __future__ import annotations
 
+import importlib.metadata
 import shlex
 import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
-_PACKAGE = Path(__file__).resolve().parent
+_PACKAGE = Path(__file__).resolve().parents[1]  # the marskit package folder
 
 
 def _git(*args: str) -> str | None:
@@ -38,6 +39,8 @@ def git_commit() -> dict[str, Any] | None:
 
 def run_provenance() -> dict[str, Any]:
     """The `code` entry of a run's config.json."""
-    from marskit import __version__
-
-    return {"marskit_version": __version__, "command": shlex.join(sys.argv), "git": git_commit()}
+    try:
+        version = importlib.metadata.version("marskit")
+    except importlib.metadata.PackageNotFoundError:  # run from a source tree that was never installed
+        version = None
+    return {"marskit_version": version, "command": shlex.join(sys.argv), "git": git_commit()}
