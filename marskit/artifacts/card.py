@@ -7,7 +7,12 @@ the same values the manifest records, so it never says anything the manifest doe
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
+
+from marskit.artifacts.hashing import sha256_file
+from marskit.artifacts.manifest import MANIFEST, read_manifest
+from marskit.errors import ArtifactError
 
 CARD = "README.md"
 _HEADLINE = (
@@ -32,8 +37,10 @@ def model_card(
     metrics: dict[str, Any],
     environment: dict[str, Any],
     parents: list[dict[str, Any]],
+    root: Path | None = None,
 ) -> str:
-    """The Markdown text of `README.md`, with the Hub's YAML front matter."""
+    """The Markdown text of `README.md`, with the Hub's YAML front matter; `root` is the store the
+    parents live in (a policy's training data is its representation's dataset)."""
     env_id = environment.get("id") or "unknown"
     interval, latent_dim = _interval_and_latent(kind, model_config)
     lines = [
@@ -57,7 +64,9 @@ def model_card(
     ]
     if kind == "policy":
         lines.append(f"| method / algorithm | {model_config.get('method')} / {model_config.get('algo')} |")
-    lines += ["", "## Training data and lineage", "", *_lineage(parents), ""]
+        lines.append(f"| schedule | `{model_config.get('schedule')}` |")
+    lines += ["", "## Training data", "", *_training_data(parents, root), ""]
+    lines += ["## Lineage", "", *_lineage(parents), ""]
     lines += ["## Headline metrics", "", *_metrics(metrics), ""]
     lines += _loading(kind, name)
     return "\n".join(lines) + "\n"
@@ -68,6 +77,39 @@ def _interval_and_latent(kind: str, model_config: dict[str, Any]) -> tuple[Any, 
         return model_config.get("interval"), model_config.get("latent_dim")
     representation = model_config.get("representation") or {}
     return model_config.get("sequence_length"), representation.get("latent_dim")
+
+
+def _training_data(parents: list[dict[str, Any]], root: Path | None) -> list[str]:
+    """The datasets below this artifact: its own, and those of its artifact parents that are in
+    `root` with the manifest hash the child recorded."""
+    lines, frontier, via = [], list(parents), {}
+    while frontier:
+        parent = frontier.pop(0)
+        if parent.get("type") == "dataset":
+            through = f" (through {via[id(parent)]})" if id(parent) in via else ""
+            lines.append(
+                f"- Minari dataset `{parent.get('id')}`{through}, fingerprint `{parent.get('fingerprint')}`"
+            )
+            continue
+        grand = _parents_of(parent, root)
+        for entry in grand:
+            via[id(entry)] = f"{parent.get('kind')} `{parent.get('ref')}`"
+        frontier += grand
+    return lines or ["None recorded: trained online in the environment, with no pretrained parent."]
+
+
+def _parents_of(parent: dict[str, Any], root: Path | None) -> list[dict[str, Any]]:
+    name, _, tag = str(parent.get("ref", "")).partition(":v")
+    if root is None or not tag.isdigit():
+        return []
+    folder = root / name / f"v{tag}"
+    try:
+        manifest = read_manifest(folder)
+    except ArtifactError:
+        return []
+    if sha256_file(folder / MANIFEST) != parent.get("manifest_sha256"):  # as `Artifact.as_parent` hashes
+        return []
+    return list(manifest.get("parents", []))
 
 
 def _lineage(parents: list[dict[str, Any]]) -> list[str]:
@@ -108,7 +150,7 @@ def _loading(kind: str, name: str) -> list[str]:
     return [
         "## Loading",
         "",
-        "With marskit (`pip install marskit`; `marskit artifacts pull REPO_ID` imports a Hub copy):",
+        "With marskit installed (`marskit artifacts pull REPO_ID` imports a Hub copy into its store):",
         "",
         "```python",
         f"from marskit import {loader}",

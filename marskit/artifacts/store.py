@@ -109,6 +109,7 @@ class ArtifactStore:
                     metrics=metrics or {},
                     environment=environment or {},
                     parents=parents or [],
+                    root=self.root,
                 )
                 (tmp / CARD).write_text(card)  # listed and hashed by the manifest like any file
                 manifest = build_manifest(

@@ -144,3 +144,13 @@ def test_card_mentions_the_training_dataset_fingerprint() -> None:
     card = (artifact.path / CARD).read_text()
     assert "hopper/random-v0" in card and "ab" * 32 in card and "| interval c | 4 |" in card
     assert json.loads((artifact.path / "manifest.json").read_text())["files"][CARD]
+    policy = ArtifactStore().save(
+        kind="policy",
+        name="pol",
+        tensors={"w": torch.ones(1)},
+        model_config={"sequence_length": 4, "schedule": "constant:4", "representation": {"latent_dim": 3}},
+        config={},
+        parents=[artifact.as_parent()],
+    )
+    card = (policy.path / CARD).read_text()  # a policy's data is its representation's
+    assert "`hopper/random-v0` (through representation `enc:v1`), fingerprint `" + "ab" * 32 in card
