@@ -19,6 +19,7 @@ from marskit.data.episodes import Episode
 from marskit.data.store import open_dataset
 from marskit.envs.make import make_env
 from marskit.errors import ConfigError, DatasetError
+from marskit_cli.main import app as marskit_app
 from tests.data.helpers import hopper, same_episodes
 
 
@@ -154,18 +155,15 @@ def test_minari_rebuilds_the_pointmaze_env_without_marskit() -> None:
     assert result.stdout.split() == ["PointMazeEnv", "False", "False"]
 
 
-def test_minari_show_prints_author_and_permalink(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("MARSKIT_AUTHOR", "Ada Lab")  # a lab default ...
-    monkeypatch.setenv("MARSKIT_CODE_PERMALINK", "https://example.org/lab/code")
-    collect(
-        "Hopper-v5",
-        "random",
-        steps=30,
-        episodes=None,
-        seed=0,
-        dataset_id="tests/hopper-v0",
-        author_email="ada@example.org",  # ... and one given for this dataset
-    )
+def test_minari_show_prints_author_and_permalink(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    monkeypatch.setenv("MARSKIT_AUTHOR", "Someone Else")  # a lab default, which --config overrides ...
+    monkeypatch.setenv("MARSKIT_AUTHOR_EMAIL", "ada@example.org")  # ... and one that stands
+    config = tmp_path / "lab.toml"
+    config.write_text('author = "Ada Lab"\n')
+    options = ["--steps", "30", "--dataset-id", "tests/hopper-v0", "--config", str(config)]
+    options += ["--code-permalink", "https://example.org/lab/code"]
+    result = CliRunner().invoke(marskit_app, ["collect", "Hopper-v5", *options])
+    assert result.exit_code == 0, result.output
     minari_cli = Path(sys.executable).parent / "minari"
     result = subprocess.run(
         [str(minari_cli), "show", "tests/hopper-v0"], capture_output=True, text=True, timeout=120
@@ -173,7 +171,7 @@ def test_minari_show_prints_author_and_permalink(monkeypatch: pytest.MonkeyPatch
     assert result.returncode == 0, result.stderr[-2000:]
     for expected in ("Ada Lab", "ada@example.org", "https://example.org/lab/code", "Evaluation Environment"):
         assert expected in result.stdout
-    assert "Not provided" not in result.stdout
+    assert "Not provided" not in result.stdout and "Someone Else" not in result.stdout
 
 
 def test_flat_pointmaze_datasets_of_marskit_0_1_still_load(monkeypatch: pytest.MonkeyPatch) -> None:
