@@ -67,7 +67,9 @@ def push_command(
     ref: str = typer.Argument(..., help=REF_HELP),
     repo_id: str = typer.Argument(..., help="Hub model repository, e.g. my-lab/hopper-c8."),
     private: bool = typer.Option(False, "--private", help="Create the repository as private."),
-    revision: str | None = typer.Option(None, "--revision", help="Branch to push to (default main)."),
+    revision: str | None = typer.Option(
+        None, "--revision", help="Branch to push to, made if new (default main)."
+    ),
 ) -> None:
     """Upload a verified artifact (its files and model card) to the Hugging Face Hub (needs marskit[hub])."""
     from marskit.artifacts.hub import push

@@ -50,6 +50,8 @@ def push(
     if api is None:
         api = require("huggingface_hub", "marskit artifacts push").HfApi()
     api.create_repo(repo_id=repo_id, repo_type="model", exist_ok=True, private=private)
+    if revision is not None:
+        api.create_branch(repo_id=repo_id, branch=revision, repo_type="model", exist_ok=True)
     api.upload_folder(
         repo_id=repo_id,
         repo_type="model",
