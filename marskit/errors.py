@@ -25,3 +25,7 @@ class CompatibilityError(MarskitError):
 
 class RunError(MarskitError):
     """A run folder cannot be created, resumed or written."""
+
+
+class MissingExtraError(MarskitError):
+    """An optional dependency is not installed; the message names the `pip install "marskit[EXTRA]"`."""

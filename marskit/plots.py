@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from marskit.artifacts import ArtifactStore
+from marskit.core.extras import require
 from marskit.core.home import runs_root
 from marskit.core.runs import Run
 from marskit.errors import ArtifactError, ConfigError, RunError
@@ -80,8 +81,7 @@ def curves(runs: list[Run]) -> list[Curve]:
 
 
 def plot_curves(found: list[Curve], title: str, out: Path) -> Path:
-    import matplotlib
-
+    matplotlib = require("matplotlib", "plotting learning curves")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

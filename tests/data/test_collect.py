@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import minari
 import numpy as np
 import pytest
@@ -11,9 +15,11 @@ from typer.testing import CliRunner
 from marskit.artifacts.hashing import sha256_file
 from marskit.data import ids, writer
 from marskit.data.collect import collect
+from marskit.data.episodes import Episode
 from marskit.data.store import open_dataset
 from marskit.envs.make import make_env
 from marskit.errors import ConfigError, DatasetError
+from marskit_cli.main import app as marskit_app
 from tests.data.helpers import hopper, same_episodes
 
 
@@ -109,11 +115,89 @@ def test_a_failure_midway_leaves_nothing(monkeypatch: pytest.MonkeyPatch) -> Non
     assert "tests/broken-v0" not in minari.list_local_datasets()
 
 
-def test_pointmaze_is_stored_flat_with_the_env_spec() -> None:
+def test_pointmaze_stores_the_envs_own_dict_observations() -> None:
     collect("PointMaze_UMaze-v3", "waypoint", steps=120, episodes=None, seed=0, dataset_id="tests/maze-v0")
-    loaded = open_dataset("tests/maze-v0")
+    loaded = open_dataset("tests/maze-v0")  # marskit flattens at load time: observation ++ goal
     assert loaded.environment["obs_dim"] == 6 and loaded.environment["id"] == "PointMaze_UMaze-v3"
     dataset = minari.load_dataset("tests/maze-v0")
-    assert dataset.observation_space.shape == (6,)
+    assert set(dataset.observation_space.spaces) == {"observation", "desired_goal", "achieved_goal"}
+    raw = next(iter(dataset.iterate_episodes()))
+    flat = np.concatenate([raw.observations["observation"], raw.observations["desired_goal"]], axis=1)
+    assert np.array_equal(loaded.episodes[0].observations, flat)
+    assert np.array_equal(raw.observations["achieved_goal"], raw.observations["observation"][:, :2])
+    assert raw.infos == {}  # an (empty) infos group per episode, as Minari writes one
     assert dataset.env_spec.kwargs["continuing_task"] is True
     assert dataset.env_spec.kwargs["reset_target"] is True
+    assert dataset.env_spec.additional_wrappers == ()  # nothing of marskit in the stored spec
+    evaluation = dataset.storage.metadata["eval_env_spec"]
+    assert '"continuing_task": false' in evaluation and '"reset_target": false' in evaluation
+    assert any(r.startswith("gymnasium-robotics>=") for r in dataset.storage.metadata["requirements"])
+
+
+REBUILD = """
+import sys
+sys.modules["marskit"] = None  # importing marskit now fails: Minari must manage alone
+import minari, numpy as np
+dataset = minari.load_dataset("tests/maze-v0")
+env = dataset.recover_environment()
+obs, _ = env.reset(seed=0)
+first = next(iter(dataset.iterate_episodes())).observations
+assert all(np.array_equal(obs[k], first[k][0]) for k in obs), "the rebuilt env starts where the data does"
+evaluation = dataset.recover_environment(eval_env=True)
+print(type(env.unwrapped).__name__, evaluation.unwrapped.continuing_task, evaluation.unwrapped.reset_target)
+"""
+
+
+def test_minari_rebuilds_the_pointmaze_env_without_marskit() -> None:
+    collect("PointMaze_UMaze-v3", "random", steps=50, episodes=None, seed=0, dataset_id="tests/maze-v0")
+    result = subprocess.run([sys.executable, "-c", REBUILD], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.split() == ["PointMazeEnv", "False", "False"]
+
+
+def test_minari_show_prints_author_and_permalink(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    monkeypatch.setenv("MARSKIT_AUTHOR", "Someone Else")  # a lab default, which --config overrides ...
+    monkeypatch.setenv("MARSKIT_AUTHOR_EMAIL", "ada@example.org")  # ... and one that stands
+    config = tmp_path / "lab.toml"
+    config.write_text('author = "Ada Lab"\n')
+    options = ["--steps", "30", "--dataset-id", "tests/hopper-v0", "--config", str(config)]
+    options += ["--code-permalink", "https://example.org/lab/code"]
+    result = CliRunner().invoke(marskit_app, ["collect", "Hopper-v5", *options])
+    assert result.exit_code == 0, result.output
+    minari_cli = Path(sys.executable).parent / "minari"
+    result = subprocess.run(
+        [str(minari_cli), "show", "tests/hopper-v0"], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    for expected in ("Ada Lab", "ada@example.org", "https://example.org/lab/code", "Evaluation Environment"):
+        assert expected in result.stdout
+    assert "Not provided" not in result.stdout and "Someone Else" not in result.stdout
+
+
+def test_flat_pointmaze_datasets_of_marskit_0_1_still_load(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Before goal envs kept their Dict, a maze dataset was flat, its spec naming marskit's wrapper."""
+    env = make_env("PointMaze_UMaze-v3")
+    monkeypatch.setattr(writer, "stored_spaces", lambda e: (e.observation_space, e.action_space, e.spec))
+    obs, _ = env.reset(seed=0)
+    observations, actions = [obs], []
+    for _ in range(5):
+        actions.append(env.action_space.sample().astype(np.float32))
+        observations.append(env.step(actions[-1])[0])
+    flags = np.zeros(5, dtype=bool)
+    episode = Episode(np.array(observations), np.array(actions), np.zeros(5), flags, flags | [0, 0, 0, 0, 1])
+    writer.write_dataset(
+        "tests/old-maze-v0",
+        [episode],
+        env=env,
+        observation_space=env.observation_space,
+        action_space=env.action_space,
+        algorithm_name="random",
+        description="as marskit 0.1 wrote it",
+    )
+    assert (
+        "marskit.envs.make:FlattenGoalObservation"
+        in minari.load_dataset("tests/old-maze-v0").storage.metadata["env_spec"]
+    )
+    loaded = open_dataset("tests/old-maze-v0")
+    assert np.array_equal(loaded.episodes[0].observations, episode.observations)
+    assert loaded.environment["id"] == "PointMaze_UMaze-v3" and loaded.environment["obs_dim"] == 6
