@@ -100,26 +100,38 @@ def test_stale_staging_folders_are_cleaned_on_the_next_write(isolated_home: Path
     assert live.exists() and elsewhere.exists()  # a running writer, or one this host cannot see
 
 
-FAILING_WRITES = """
+FAILING_WRITE = """
 import resource, signal, sys, torch
 from marskit.artifacts import ArtifactStore
 from marskit.data.collect import collect
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails with EFBIG instead
 resource.setrlimit(resource.RLIMIT_FSIZE, (64_000, 64_000))  # like a disk that fills up
-for write in (
-    lambda: ArtifactStore().save(kind="x", name="big", tensors={"w": torch.zeros(40_000)}, model_config={},
-                                 config={}),
-    lambda: collect("Hopper-v5", "random", steps=5_000, episodes=None, seed=0, dataset_id="st/full-v0"),
-):
-    try:
-        write()
-    except Exception as exc:
-        print(type(exc).__name__, flush=True)
+writes = {
+    "artifact": lambda: ArtifactStore().save(
+        kind="x", name="big", tensors={"w": torch.zeros(40_000)}, model_config={}, config={}
+    ),
+    "dataset": lambda: collect(
+        "Hopper-v5", "random", steps=5_000, episodes=None, seed=0, dataset_id="st/full-v0"
+    ),
+}
+try:
+    writes[sys.argv[1]]()
+except Exception as exc:
+    print(type(exc).__name__, flush=True)
 """
 
 
 def test_a_write_that_fails_midway_leaves_nothing_half_written(isolated_home: Path) -> None:
-    done = subprocess.run([sys.executable, "-c", FAILING_WRITES], capture_output=True, text=True)
-    assert done.stdout.split() == ["SafetensorError", "RuntimeError"], done.stderr  # safetensors, h5py
-    leftovers = [p for p in isolated_home.rglob("*") if p.is_file() or p.name.startswith(".")]
-    assert not leftovers  # no version, no dataset, no staging folder
+    artifact = subprocess.run(
+        [sys.executable, "-c", FAILING_WRITE, "artifact"], capture_output=True, text=True
+    )
+    assert artifact.stdout.split() == ["SafetensorError"], artifact.stderr
+    assert not [p for p in isolated_home.rglob("*") if p.is_file() or p.name.startswith(".")]
+    # HDF5 may abort the process on a failed write (exit 139) instead of raising: either way no
+    # dataset appears, and the staging folder of the dead writer goes with the next write
+    dataset = subprocess.run([sys.executable, "-c", FAILING_WRITE, "dataset"], capture_output=True, text=True)
+    assert dataset.stdout.split() == ["RuntimeError"] or dataset.returncode < 0, dataset.stderr
+    store = isolated_home / "minari"
+    assert not (store / "st" / "full-v0").exists()
+    hopper("st/after-v0", steps=20)
+    assert [p.name for p in store.iterdir() if p.name.startswith(".")] == []
