@@ -112,6 +112,13 @@ class Run:
             for key, value in metrics.items():
                 tensorboard.add_scalar(f"{group}/{key}", value, step)
 
+    def hparams(self, params: dict[str, Any], metrics: dict[str, float]) -> None:
+        """The run's settings (nested tables flattened as `table.key`) beside its final metrics,
+        for tensorboard's hyperparameter view."""
+        tensorboard = self._tensorboard()
+        if tensorboard is not None:
+            tensorboard.add_hparams(_flat(params), metrics, run_name=".")
+
     def read_log(self, group: str) -> list[dict[str, float]]:
         file = self.path / f"{group}.csv"
         if not file.exists():
@@ -148,6 +155,17 @@ class Run:
                 return None
             self._writer = SummaryWriter(log_dir=str(self.path / "tensorboard"))
         return self._writer
+
+
+def _flat(values: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in values.items():
+        if isinstance(value, dict):
+            flat |= _flat(value, f"{prefix}{key}.")
+        else:
+            scalar = isinstance(value, int | float | str | bool) or value is None
+            flat[prefix + key] = value if scalar else str(value)
+    return flat
 
 
 @functools.cache

@@ -112,6 +112,7 @@ def run_finetune(loop: FinetuneLoop, progress: ProgressCallback | None = None) -
     started, first_step = time.perf_counter(), loop.env_steps
     try:
         evaluation = loop.train(progress)
+        loop.run.hparams(config_to_dict(loop.config), {"final/return_mean": evaluation.mean_return})
     except KeyboardInterrupt:
         raise RunError(
             f"interrupted at {loop.env_steps} environment steps; the last checkpoint is kept: "

@@ -6,7 +6,9 @@ finished on a rerun) the last line wins.
 
 from __future__ import annotations
 
+import functools
 import json
+import logging
 import os
 import tempfile
 from collections.abc import Callable
@@ -14,6 +16,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from marskit.core.extras import available, install_hint, require
+
+log = logging.getLogger(__name__)
 
 RESULTS = "results.jsonl"
 TABLES = "results.md"
@@ -113,15 +119,22 @@ def write_report(out: Path, records: list[dict[str, Any]], plot: bool = True) ->
             )
         )
     tables = _atomic_write(out / TABLES, ("\n".join(sections) or "no finished trials yet\n").encode())
+    if plot and found and not available("matplotlib"):
+        _warn_no_curves()
+        plot = False
     return tables, (plot_records(found, label, out / CURVES) if found and plot else None)
+
+
+@functools.cache
+def _warn_no_curves() -> None:
+    log.warning("no curves.png: matplotlib is not installed (%s)", install_hint("matplotlib"))
 
 
 def plot_records(
     found: dict[str, list[dict[str, Any]]], label: Callable[[dict[str, Any]], str], out: Path
 ) -> Path:
     """Mean and std over seeds of each label's curve, one panel per group (runs may live elsewhere)."""
-    import matplotlib
-
+    matplotlib = require("matplotlib", "the sweep's learning curves")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

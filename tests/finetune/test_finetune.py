@@ -170,3 +170,19 @@ def test_resume_keeps_the_representation_version_it_started_with() -> None:
     (ArtifactStore().resolve("rep:v1") / "manifest.json").unlink()
     with pytest.raises(RunError, match="started with rep:v1, which cannot be loaded now"):
         finetune(None, device="cpu", resume=run_id)
+
+
+def test_train_logs_carry_decoded_action_statistics_and_hparams() -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    result = finetune(tiny_representation(), small_config(log_every=800), name="m", device="cpu")
+    rows = result.run.read_log("train")
+    assert [int(r["step"]) // 800 for r in rows] == [1, 2, 3]
+    for row in rows:
+        assert 0.0 < row["decoded/abs_action"] <= 1.0 and 0.0 <= row["decoded/share_above_0.8"] <= 1.0
+    events = EventAccumulator(str(result.run.path / "tensorboard"))
+    events.Reload()
+    assert {"train/decoded/abs_action", "train/losses/critic", "eval/return_mean"} <= set(
+        events.Tags()["scalars"]
+    )
+    assert events.PluginTagToContent("hparams"), "the run's settings are in tensorboard's hparams view"
