@@ -5,41 +5,37 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import click
 import typer
 
-from marskit.core.config import config_from_dict, read_toml
-from marskit.data.collect import CollectConfig, check_collect, collect_from_config
-from marskit.data.policies import REF_HELP
-from marskit.errors import ConfigError
+from marskit.core.config import field_help
+from marskit.data.collect import CollectConfig, check_collect, collect_config, collect_from_config
 from marskit_cli.common import config_option, console, progress_bar
 from marskit_cli.datasets import render_summary
 
-POLICY_HELP = f"random | colored:BETA (0 white, 1 pink, 2 red) | waypoint (PointMaze) | REF {REF_HELP}."
+
+def _option(field: str, *flags: str, **kwargs: Any) -> Any:
+    """A command-line option for a CollectConfig field, with the field's own help text."""
+    return typer.Option(None, *flags, help=field_help(CollectConfig, field), **kwargs)
 
 
 def collect_command(
-    env_id: str | None = typer.Argument(None, help="Gymnasium id, e.g. Hopper-v5 (or from --recipe)."),
-    policy: str | None = typer.Option(None, "--policy", help=POLICY_HELP),
-    steps: int | None = typer.Option(None, "--steps", min=1, help="Collect this many steps."),
-    episodes: int | None = typer.Option(None, "--episodes", min=1, help="Or this many episodes."),
-    seed: int | None = typer.Option(None, "--seed", help="Seeds the environments and the policy."),
-    dataset_id: str | None = typer.Option(None, "--dataset-id", help="New Minari id namespace/name-vN."),
-    num_envs: int | None = typer.Option(None, "--num-envs", min=1, help="Collect in K processes."),
-    description: str | None = typer.Option(None, "--description", help="Stored in the metadata."),
+    env_id: str | None = typer.Argument(
+        None, help=field_help(CollectConfig, "env_id") + " Or from --recipe."
+    ),
+    policy: str | None = _option("policy", "--policy"),
+    steps: int | None = _option("steps", "--steps", min=1),
+    episodes: int | None = _option("episodes", "--episodes", min=1),
+    seed: int | None = _option("seed", "--seed"),
+    dataset_id: str | None = _option("dataset_id", "--dataset-id"),
+    num_envs: int | None = _option("num_envs", "--num-envs", min=1),
+    description: str | None = _option("description", "--description"),
     recipe: Path | None = typer.Option(
         None, "--recipe", exists=True, dir_okay=False, help="A dataset recipe (datasets/*.toml)."
     ),
     config_file: Path | None = config_option(),
-    author: str | None = typer.Option(None, "--author", help="Minari author [default: $MARSKIT_AUTHOR]."),
-    author_email: str | None = typer.Option(
-        None, "--author-email", help="Minari author email [default: $MARSKIT_AUTHOR_EMAIL]."
-    ),
-    code_permalink: str | None = typer.Option(
-        None,
-        "--code-permalink",
-        help="Link to the code that made the data [default: $MARSKIT_CODE_PERMALINK].",
-    ),
+    author: str | None = _option("author", "--author"),
+    author_email: str | None = _option("author_email", "--author-email"),
+    code_permalink: str | None = _option("code_permalink", "--code-permalink"),
 ) -> None:
     """Collect a Minari dataset with a collection policy (never overwrites an existing id)."""
     options = {
@@ -55,7 +51,7 @@ def collect_command(
         "author_email": author_email,
         "code_permalink": code_permalink,
     }
-    config = build_config(recipe, config_file, options)
+    config = collect_config(recipe, config_file, options)
     check_collect(config).close()  # a taken id or a bad policy fails before the progress bar
     budget = f"{config.steps} steps" if config.steps else f"{config.episodes} episodes"
     console.print(f"collecting {budget} of {config.env_id} with {config.policy} -> {config.dataset_id}")
@@ -63,25 +59,3 @@ def collect_command(
     with progress_bar("collect", unit=unit) as progress:
         summary = collect_from_config(config, progress)
     render_summary(summary)
-
-
-def build_config(recipe: Path | None, config_file: Path | None, options: dict[str, Any]) -> CollectConfig:
-    """Recipe, then --config, then the command line; a missing or doubled budget is a usage error."""
-    values: dict[str, Any] = {}
-    for file in (recipe, config_file):
-        if file is not None:
-            values.update(read_toml(file))
-    given = {k: v for k, v in options.items() if v is not None}
-    if "steps" in given or "episodes" in given:  # a budget on the command line replaces the files'
-        values.pop("steps", None)
-        values.pop("episodes", None)
-    values.update(given)
-    if ("steps" in values) == ("episodes" in values):
-        raise click.UsageError("give exactly one of --steps and --episodes")
-    for key, flag in (("env_id", "ENV_ID"), ("dataset_id", "--dataset-id")):
-        if key not in values:
-            raise click.UsageError(f"missing {flag} (on the command line or in --recipe/--config)")
-    try:
-        return config_from_dict(CollectConfig, values, source="collect options")
-    except ConfigError as exc:
-        raise click.UsageError(str(exc)) from None

@@ -7,9 +7,8 @@ from pathlib import Path
 import typer
 
 from marskit.archive import pack, unpack
+from marskit_cli.artifacts import REF_HELP
 from marskit_cli.common import console
-
-REF_HELP = "NAME, NAME:latest, NAME:vK or an artifact folder."
 
 
 def pack_command(

@@ -11,12 +11,14 @@ import logging
 import multiprocessing
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from marskit.artifacts.hashing import folder_fingerprint
+from marskit.core.config import read_toml, resolve_config, setting
 from marskit.core.runs import ProgressCallback
 from marskit.data import ids
 from marskit.data.episodes import Episode
@@ -38,17 +40,23 @@ log = logging.getLogger(__name__)
 class CollectConfig:
     """The fields of `marskit collect` (and of a recipe or --config TOML file)."""
 
-    env_id: str  # gymnasium id, e.g. Hopper-v5 or PointMaze_Medium-v3
-    dataset_id: str  # Minari id namespace/name-vN; never overwritten
-    policy: str = "random"  # random | colored:BETA | waypoint | a policy artifact ref
-    steps: int | None = None  # collect this many steps ...
-    episodes: int | None = None  # ... or this many episodes (exactly one of the two)
-    seed: int = 0  # seeds the environments and the policies
-    num_envs: int = 1  # worker processes
-    description: str | None = None  # stored in the dataset's metadata
-    author: str | None = None  # Minari's author (default: $MARSKIT_AUTHOR)
-    author_email: str | None = None  # Minari's author_email (default: $MARSKIT_AUTHOR_EMAIL)
-    code_permalink: str | None = None  # Minari's code_permalink (default: $MARSKIT_CODE_PERMALINK)
+    env_id: str = setting(help="gymnasium id, e.g. Hopper-v5 or PointMaze_Medium-v3")
+    dataset_id: str = setting(help="the new Minari id namespace/name-vN; never overwritten")
+    policy: str = setting(
+        "random",
+        "random | colored:BETA (0 white, 1 pink, 2 red) | waypoint (PointMaze) | "
+        "REF (REF: a policy artifact made by marskit finetune)",
+    )
+    steps: int | None = setting(None, "collect this many steps (or give episodes)")
+    episodes: int | None = setting(None, "or collect this many episodes")
+    seed: int = setting(0, "seeds the environments and the policies")
+    num_envs: int = setting(1, "collect in this many worker processes")
+    description: str | None = setting(None, "stored in the dataset's metadata")
+    author: str | None = setting(None, "Minari's author [default: $MARSKIT_AUTHOR]")
+    author_email: str | None = setting(None, "Minari's author email [default: $MARSKIT_AUTHOR_EMAIL]")
+    code_permalink: str | None = setting(
+        None, "link to the code that made the data [default: $MARSKIT_CODE_PERMALINK]"
+    )
 
     def __post_init__(self) -> None:
         if (self.steps is None) == (self.episodes is None):
@@ -57,6 +65,28 @@ class CollectConfig:
             raise ConfigError("steps/episodes must be at least 1")
         if self.num_envs < 1:
             raise ConfigError(f"num_envs must be at least 1, got {self.num_envs}")
+
+
+def collect_config(
+    recipe: Path | None = None, file: Path | None = None, overrides: dict[str, Any] | None = None
+) -> CollectConfig:
+    """The merge rule of every stage (defaults < files < options), with a recipe below the config
+    file; a budget given on the command line replaces the files' budget (steps or episodes)."""
+    values: dict[str, Any] = {}
+    for source in (recipe, file):
+        if source is not None:
+            values.update(read_toml(source))
+    given = {k: v for k, v in (overrides or {}).items() if v is not None}
+    if "steps" in given or "episodes" in given:
+        values.pop("steps", None)
+        values.pop("episodes", None)
+    values.update(given)
+    if ("steps" in values) == ("episodes" in values):
+        raise ConfigError("give exactly one of --steps and --episodes")
+    for key, flag in (("env_id", "ENV_ID"), ("dataset_id", "--dataset-id")):
+        if key not in values:
+            raise ConfigError(f"missing {flag} (on the command line or in --recipe/--config)")
+    return resolve_config(CollectConfig, None, values, source="collect options")
 
 
 def split_budget(budget: Budget, workers: int) -> list[Budget]:

@@ -17,7 +17,6 @@ import numpy as np
 
 from marskit.errors import CompatibilityError, DatasetError
 
-REF_HELP = "(REF: a policy artifact made by marskit finetune)"
 _DEFAULT_BLOCK = 1000
 
 
