@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -81,25 +82,37 @@ def curves(runs: list[Run]) -> list[Curve]:
 
 
 def plot_curves(found: list[Curve], title: str, out: Path) -> Path:
+    """One panel of curves, written to `out` (PNG)."""
+    return plot_panels({title: found}, out)
+
+
+def plot_panels(panels: dict[str, list[Curve]], out: Path) -> Path:
+    """One panel per title, side by side, each with its curves' mean and std band; `out` is written
+    atomically (a reader sees the old picture or the new one)."""
     matplotlib = require("matplotlib", "plotting learning curves")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axes = plt.subplots(figsize=(7, 4.2))
-    for curve in found:
-        axes.plot(
-            curve.steps, curve.mean, label=f"{curve.label} ({curve.seeds} seed{'s' * (curve.seeds > 1)})"
-        )
-        axes.fill_between(curve.steps, curve.mean - curve.std, curve.mean + curve.std, alpha=0.2)
-    axes.set_xlabel("environment steps")
-    axes.set_ylabel("evaluation return")
-    axes.set_title(title)
-    axes.grid(alpha=0.3)
-    axes.legend()
+    figure, grid = plt.subplots(1, len(panels), figsize=(7 * len(panels), 4.2), squeeze=False)
+    for axes, (title, found) in zip(grid[0], panels.items(), strict=True):
+        for curve in found:
+            label = f"{curve.label} ({curve.seeds} seed{'s' * (curve.seeds > 1)})"
+            axes.plot(curve.steps, curve.mean, label=label)
+            axes.fill_between(curve.steps, curve.mean - curve.std, curve.mean + curve.std, alpha=0.2)
+        axes.set_xlabel("environment steps")
+        axes.set_ylabel("evaluation return")
+        axes.set_title(title)
+        axes.grid(alpha=0.3)
+        axes.legend()
     figure.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(out, dpi=120)
-    plt.close(figure)
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.png")
+    try:
+        figure.savefig(tmp, format="png", dpi=120)
+        os.replace(tmp, out)
+    finally:
+        plt.close(figure)
+        tmp.unlink(missing_ok=True)
     return out
 
 

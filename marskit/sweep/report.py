@@ -9,15 +9,15 @@ from __future__ import annotations
 import functools
 import json
 import logging
-import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from marskit.core.extras import available, install_hint, require
+from marskit.core.atomic import write_text_atomic
+from marskit.core.extras import available, install_hint
+from marskit.plots import Curve, align, plot_panels
 
 log = logging.getLogger(__name__)
 
@@ -44,7 +44,7 @@ def read_records(out: Path) -> dict[str, dict[str, Any]]:
 
 def write_records(out: Path, records: list[dict[str, Any]]) -> Path:
     text = "".join(json.dumps(record, sort_keys=True) + "\n" for record in records)
-    return _atomic_write(Path(out) / RESULTS, text.encode())
+    return _write(Path(out) / RESULTS, text)
 
 
 def method_label(record: dict[str, Any]) -> str:
@@ -118,7 +118,7 @@ def write_report(out: Path, records: list[dict[str, Any]], plot: bool = True) ->
                 f"- {r['trial']}: {r.get('error', '?')}\n" for r in sorted(failed, key=lambda r: r["trial"])
             )
         )
-    tables = _atomic_write(out / TABLES, ("\n".join(sections) or "no finished trials yet\n").encode())
+    tables = _write(out / TABLES, "\n".join(sections) or "no finished trials yet\n")
     if plot and found and not available("matplotlib"):
         _warn_no_curves()
         plot = False
@@ -134,43 +134,20 @@ def plot_records(
     found: dict[str, list[dict[str, Any]]], label: Callable[[dict[str, Any]], str], out: Path
 ) -> Path:
     """Mean and std over seeds of each label's curve, one panel per group (runs may live elsewhere)."""
-    matplotlib = require("matplotlib", "the sweep's learning curves")
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from marskit.plots import align
-
-    figure, panels = plt.subplots(1, len(found), figsize=(7 * len(found), 4.2), squeeze=False)
-    for axes, (title, group) in zip(panels[0], found.items(), strict=True):
+    panels: dict[str, list[Curve]] = {}
+    for title, group in found.items():
+        panels[title] = []
         for name in sorted({label(r) for r in group}):
             seeds = [
                 np.asarray(r["curve"], dtype=float) for r in group if label(r) == name and r.get("curve")
             ]
-            if not seeds:
-                continue
-            steps, values = align([(s[:, 0], s[:, 1]) for s in seeds])
-            mean, std = values.mean(axis=0), values.std(axis=0)
-            axes.plot(steps, mean, label=f"{name} ({len(seeds)} seed{'s' * (len(seeds) > 1)})")
-            axes.fill_between(steps, mean - std, mean + std, alpha=0.2)
-        axes.set_xlabel("environment steps")
-        axes.set_ylabel("evaluation return")
-        axes.set_title(title)
-        axes.grid(alpha=0.3)
-        axes.legend()
-    figure.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(
-        dir=out.parent, prefix=f".{out.name}.", suffix=".png", delete=False
-    ) as tmp:
-        figure.savefig(tmp, format="png", dpi=120)
-    plt.close(figure)
-    os.replace(tmp.name, out)
-    return out
+            if seeds:
+                steps, values = align([(s[:, 0], s[:, 1]) for s in seeds])
+                panels[title].append(Curve(name, steps, values.mean(axis=0), values.std(axis=0), len(seeds)))
+    return plot_panels(panels, out)
 
 
-def _atomic_write(file: Path, data: bytes) -> Path:
+def _write(file: Path, text: str) -> Path:
     file.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(dir=file.parent, prefix=f".{file.name}.", delete=False) as handle:
-        handle.write(data)
-    os.replace(handle.name, file)
+    write_text_atomic(file, text)
     return file
