@@ -22,6 +22,7 @@ from marskit.artifacts.store import check_name
 from marskit.core.checkpoint import load_state, save_state
 from marskit.core.config import config_from_dict, config_to_dict, resolve_config
 from marskit.core.runs import ProgressCallback, Run
+from marskit.core.seeds import PretrainSeeds
 from marskit.data.episodes import Episode
 from marskit.data.windows import Windows, make_windows
 from marskit.errors import ConfigError, RunError
@@ -110,7 +111,8 @@ def pretrain_episodes(
     low = np.asarray(environment["action_low"], dtype=np.float32)
     high = np.asarray(environment["action_high"], dtype=np.float32)
     windows = make_windows(episodes, config.interval, low, high)
-    train, val = windows.split(config.val_fraction, config.seed)
+    seeds = PretrainSeeds.derive(config.seed)
+    train, val = windows.split(config.val_fraction, seeds.split)
     model_config = ModelConfig(
         interval=config.interval,
         latent_dim=config.latent_dim,
@@ -121,10 +123,10 @@ def pretrain_episodes(
         use_dynamics=config.use_dynamics,
         action_head=config.action_head,
     )
-    representation = Representation.create(model_config, low, high, seed=config.seed)
+    representation = Representation.create(model_config, low, high, seed=seeds.weights)
     if config.standardize_states:
         set_statistics(representation, train)
-    trainer = RepresentationTrainer(representation, config, device, seed=config.seed)
+    trainer = RepresentationTrainer(representation, config, device, seed=seeds.trainer)
     run = _open_run(config, name, parents, resume)
     try:
         metrics = train_loop(trainer, train, val if len(val) else None, run, progress)

@@ -9,6 +9,7 @@ import torch
 from torch import Tensor
 
 from marskit.core.device import resolve_device
+from marskit.core.seeds import trainer_streams
 from marskit.data.windows import WindowBatch, Windows
 from marskit.representation.config import RepresentationConfig
 from marskit.representation.losses import TERMS, loss_terms, total_loss
@@ -16,7 +17,6 @@ from marskit.representation.representation import Representation
 
 EVAL_CHUNK = 8192
 EVAL_MAX_WINDOWS = 50_000
-_NOISE_SEED_OFFSET = 1_000_003  # keeps the noise stream apart from the weight initialisation
 
 
 class RepresentationTrainer:
@@ -35,8 +35,9 @@ class RepresentationTrainer:
         self.config = config
         fused = self.device.type in ("cpu", "cuda")
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.lr, fused=fused)
-        self.generator = torch.Generator(device=self.device).manual_seed(seed + _NOISE_SEED_OFFSET)
-        self.rng = np.random.default_rng(seed)
+        batch_seed, noise_seed = trainer_streams(seed)
+        self.generator = torch.Generator(device=self.device).manual_seed(noise_seed)
+        self.rng = np.random.default_rng(batch_seed)
         self.steps = 0
         self._noise: Tensor | None = None
 
