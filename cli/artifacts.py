@@ -24,7 +24,7 @@ def list_artifacts() -> None:
     if not artifacts:
         console.print("no artifacts yet (they appear after `marskit pretrain` or `marskit finetune`)")
         return
-    table = Table("ref", "kind", "environment", "created", "parents")
+    table = Table("ref", "kind", "environment", "created", "parents", "reach |a| (data)")
     for artifact in artifacts:
         parents = ", ".join(p.get("ref") or p.get("id", "?") for p in artifact.manifest["parents"])
         table.add_row(
@@ -33,8 +33,16 @@ def list_artifacts() -> None:
             artifact.manifest["environment"].get("id", ""),
             artifact.manifest["created"],
             parents,
+            _reach(artifact.manifest.get("metrics", {})),
         )
     console.print(table)
+
+
+def _reach(metrics: dict[str, Any]) -> str:
+    """A representation's decoded mean |a| from uniform latent actions, and the data's (inspect)."""
+    if "quality/reach_abs_action" not in metrics:
+        return ""
+    return f"{metrics['quality/reach_abs_action']:.2f} ({metrics['quality/data_abs_action']:.2f})"
 
 
 @app.command("show")

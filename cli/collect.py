@@ -15,7 +15,10 @@ from marskit.errors import ConfigError
 from marskit_cli.common import config_option, console, progress_bar
 from marskit_cli.datasets import render_summary
 
-POLICY_HELP = f"random | colored:BETA (0 white, 1 pink, 2 red) | waypoint (PointMaze) | REF {REF_HELP}."
+POLICY_HELP = (
+    "random | colored:BETA (0 white, 1 pink, 2 red) | mix or mix:uniform,hold,bangbang,sine,colored "
+    f"(segments of structured signals) | waypoint (PointMaze) | REF {REF_HELP}."
+)
 
 
 def collect_command(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from marskit_cli import artifacts, datasets, finetune, report
 from marskit_cli import collect as collect_cli
+from marskit_cli import inspect as inspect_cli
 from marskit_cli import pretrain as pretrain_cli
 from marskit_cli.app import app
 
@@ -11,6 +12,7 @@ app.add_typer(artifacts.app, name="artifacts")
 app.command("collect")(collect_cli.collect_command)
 app.add_typer(datasets.app, name="datasets")
 app.command("pretrain")(pretrain_cli.pretrain_command)
+app.command("inspect")(inspect_cli.inspect_command)
 app.command("finetune")(finetune.finetune)
 app.command("baseline")(finetune.baseline)
 app.command("evaluate")(finetune.evaluate)

@@ -64,9 +64,24 @@ def pretrain_command(
     console.print(f"run {metrics.get('run_id')}")
     table = Table("metric", "value")
     for key, value in metrics.items():
-        if isinstance(value, float):
+        if isinstance(value, float) and not key.startswith("quality/"):
             table.add_row(key, f"{value:.4g}")
     console.print(table)
+    console.print(headline(metrics))
+
+
+def headline(metrics: dict[str, Any]) -> str:
+    """One line of the quality numbers `marskit inspect` explains (reach, eta response, data error)."""
+    get = metrics.get
+    if "quality/reach_abs_action" not in metrics:
+        return "no quality numbers recorded"
+    return (
+        f"reach: decoded |a| {get('quality/reach_abs_action'):.3f} "
+        f"(data {get('quality/data_abs_action'):.3f}), "
+        f"|a| > 0.8 {get('quality/reach_strong_share'):.3f} (data {get('quality/data_strong_share'):.3f}); "
+        f"eta range {get('quality/eta_range'):.3f} (data p5-p95 {get('quality/data_eta_span'):.3f}); "
+        f"data relative error {get('quality/rel_error_data'):.3f}"
+    )
 
 
 def _config(file: Path | None, overrides: dict[str, Any], resume: str | None) -> RepresentationConfig:

@@ -39,7 +39,7 @@ class CollectConfig:
 
     env_id: str  # gymnasium id, e.g. Hopper-v5 or PointMaze_Medium-v3
     dataset_id: str  # Minari id namespace/name-vN; never overwritten
-    policy: str = "random"  # random | colored:BETA | waypoint | a policy artifact ref
+    policy: str = "random"  # random | colored:BETA | mix[:FAMILIES] | waypoint | a policy artifact ref
     steps: int | None = None  # collect this many steps ...
     episodes: int | None = None  # ... or this many episodes (exactly one of the two)
     seed: int = 0  # seeds the environments and the policies

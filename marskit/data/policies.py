@@ -1,4 +1,4 @@
-"""Collection policies: random, colored noise, the D4RL PointMaze waypoint controller, and artifacts.
+"""Collection policies: random, colored noise, structured mixes, the PointMaze waypoint controller, artifacts.
 
 Every policy draws its randomness from the np.random.Generator it is given, so a seed fixes the data.
 A policy is asked for one action per step; the noise policies generate a whole episode's block at
@@ -137,13 +137,17 @@ def env_kwargs_for(policy: str) -> dict[str, Any]:
 
 
 def make_policy(spec: str, env: gym.Env, rng: np.random.Generator) -> CollectionPolicy:
-    """The collection policy named by `spec` (random, colored:BETA, waypoint or a policy ref)."""
+    """The collection policy named by `spec` (random, colored:BETA, mix[:FAMILIES], waypoint or a ref)."""
     space = env.action_space
     assert isinstance(space, gym.spaces.Box)
     if spec == "random":
         return RandomPolicy(space, rng, episode_block(env))
     if spec.startswith("colored:"):
         return ColoredNoisePolicy(space, rng, episode_block(env), parse_beta(spec))
+    if spec == "mix" or spec.startswith("mix:"):
+        from marskit.data.mix import MixPolicy, parse_families
+
+        return MixPolicy(space, rng, episode_block(env), parse_families(spec))
     if spec == "waypoint":
         from marskit.data.waypoint import WaypointPolicy
 

@@ -1,4 +1,4 @@
-"""The sc-VAE pretraining config (DESIGN section 2); the same object goes into the run and the artifact."""
+"""The sc-VAE pretraining config; the same object goes into the run and the artifact."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from marskit.errors import ConfigError
 
 Reduction = Literal["sum", "mean"]
 ActionHead = Literal["tanh", "linear"]
+EncoderCondition = Literal["window", "start"]
 
 
 @dataclass(frozen=True)
@@ -19,7 +20,7 @@ class RepresentationConfig:
     interval: int = 8  # c: actions per window, the executor's c_max (paper default 8)
     latent_dim: int = 8  # d1: size of the latent z (paper default 8)
     hidden: int = 256  # width of every hidden layer (paper Table 3: 256)
-    kl_weight: float = 0.05  # weight of KL(q || N(0, I)); paper 0.5 with "mean" (collapses, DESIGN)
+    kl_weight: float = 0.05  # weight of KL(q || N(0, I)); 0.5 with "mean" collapses the latent
     beta: float = 5.0  # weight of the dynamics term beta * L_dy (paper Eq. 8: 5)
     lr: float = 1e-4  # Adam learning rate (paper Table 4: 1e-4)
     batch_size: int = 128  # windows per gradient step (paper Table 4: 128)
@@ -35,6 +36,7 @@ class RepresentationConfig:
     eval_interval: int = 500  # steps between train/validation logs (and progress updates)
     checkpoint_interval: int = 2_000  # steps between resumable checkpoints (a multiple of eval_interval)
     bound_percentiles: tuple[float, float] = (2.0, 98.0)  # latent bounds: percentiles of encoded means
+    encoder_condition: EncoderCondition = "window"  # encoder sees s_t..s_{t+c} ("window") or s_t ("start")
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -58,3 +60,5 @@ class RepresentationConfig:
             raise ConfigError(f"bound_percentiles must satisfy 0 <= low < high <= 100, got {low, high}")
         if self.reduction not in ("sum", "mean") or self.action_head not in ("tanh", "linear"):
             raise ConfigError("reduction must be sum|mean and action_head tanh|linear")
+        if self.encoder_condition not in ("window", "start"):
+            raise ConfigError(f"encoder_condition must be window or start, got {self.encoder_condition!r}")

@@ -1,4 +1,8 @@
-"""The sc-VAE network (paper Table 3, DESIGN section 2): conditional encoder and decoder with heads.
+"""The sc-VAE network (paper Table 3): conditional encoder and decoder with heads.
+
+The encoder's condition is either the whole window of states s_t..s_{t+c} ("window") or the
+start state s_t alone ("start", the condition layer of the paper's Table 3). With the window, z can
+carry the state change the sequence causes instead of the sequence itself.
 
 Every tensor the decoder needs at decision time (weights, standardisation statistics, latent
 bounds, action bounds) is a parameter or buffer of `ScVAE`, so its `state_dict` is the whole
@@ -35,6 +39,7 @@ class ModelConfig:
     action_head: str
     log_std_min: float = LOG_STD_MIN
     log_std_max: float = LOG_STD_MAX
+    encoder_condition: str = "window"  # "window": s_t..s_{t+c}; "start": s_t (absent = "window")
 
     def to_dict(self) -> dict[str, Any]:
         return {"format": FORMAT, "format_version": FORMAT_VERSION, **asdict(self)}
@@ -63,14 +68,17 @@ class Outputs:
 
 
 class ScVAE(nn.Module):
-    """Encoder q(z | u, s_{t:t+c}, eta) and decoder p(z, s_t, eta) with u, zeta and delta heads."""
+    """Encoder q(z | u, condition, eta) and decoder p(z, s_t, eta) with u, zeta and delta heads."""
 
     def __init__(self, config: ModelConfig) -> None:
         super().__init__()
         self.config = c = config
         width, scale = c.hidden, int(c.use_scale)
+        if c.encoder_condition not in ("window", "start"):
+            raise ArtifactError(f"encoder_condition must be window or start, got {c.encoder_condition!r}")
+        condition_states = c.interval + 1 if c.encoder_condition == "window" else 1
         self.enc_action = nn.Linear(c.interval * c.act_dim, width)
-        self.enc_condition = nn.Linear((c.interval + 1) * c.obs_dim + scale, width)
+        self.enc_condition = nn.Linear(condition_states * c.obs_dim + scale, width)
         self.enc_hidden = nn.Linear(width, width)
         self.enc_mean = nn.Linear(width, c.latent_dim)
         self.enc_log_std = nn.Linear(width, c.latent_dim)
@@ -94,6 +102,8 @@ class ScVAE(nn.Module):
 
     def encode(self, actions: Tensor, states: Tensor, eta: Tensor) -> tuple[Tensor, Tensor]:
         """Posterior mean and clamped log std from raw actions, raw states (B, c+1, O) and eta (B,)."""
+        if self.config.encoder_condition == "start":
+            states = states[:, :1]
         condition = self.normalize(states).flatten(1)
         if self.config.use_scale:
             condition = torch.cat([condition, eta[:, None]], dim=1)

@@ -26,6 +26,7 @@ from marskit.data.windows import Windows, make_windows
 from marskit.errors import RunError
 from marskit.representation.config import RepresentationConfig
 from marskit.representation.model import ModelConfig
+from marskit.representation.quality import quality_from_windows
 from marskit.representation.representation import Representation
 from marskit.representation.trainer import RepresentationTrainer, set_statistics
 from marskit.runs import ProgressCallback, Run
@@ -88,6 +89,7 @@ def pretrain_episodes(
         use_scale=config.use_scale,
         use_dynamics=config.use_dynamics,
         action_head=config.action_head,
+        encoder_condition=config.encoder_condition,
     )
     representation = Representation.create(model_config, low, high, seed=config.seed)
     if config.standardize_states:
@@ -99,6 +101,8 @@ def pretrain_episodes(
     finally:
         run.close()
     trainer.refresh_bounds(windows)
+    held = val if len(val) else train
+    metrics.update(quality_from_windows(representation, held, seed=config.seed).headline())
     metrics["run_id"] = run.id
     return representation.save(
         name,

@@ -154,6 +154,12 @@ class Representation:
         result = result[0] if single else result
         return result if isinstance(like, Tensor) else result.cpu().numpy()
 
+    def quality(self, dataset: str | None = None, seed: int = 0, policy: Any = None) -> Any:
+        """Reach, eta response, reconstruction and (with a `Policy`) replay: `marskit inspect`."""
+        from marskit.representation.measure import measure_quality
+
+        return measure_quality(self, dataset=dataset, seed=seed, policy=policy)
+
     # -- storage ---------------------------------------------------------------------------------
     def save(
         self,
