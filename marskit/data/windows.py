@@ -1,4 +1,4 @@
-"""c-step training windows and the action transition scale (DESIGN section 2).
+"""c-step training windows and the action transition scale eta (paper Eq. 3).
 
 A window is c consecutive actions u = (a_t .. a_{t+c-1}) of one episode with the states
 s_t .. s_{t+c}. Windows are index pairs into the episodes' concatenated arrays, so a 1M-step
