@@ -36,6 +36,7 @@ class RepresentationConfig:
     eval_interval: int = 500  # steps between train/validation logs (and progress updates)
     checkpoint_interval: int = 2_000  # steps between resumable checkpoints (a multiple of eval_interval)
     bound_percentiles: tuple[float, float] = (2.0, 98.0)  # latent bounds: percentiles of encoded means
+    eta_weight: float = 0.0  # weight of the eta-steering term (0 = off): decoded eta must follow a_eta
     encoder_condition: EncoderCondition = "window"  # encoder sees s_t..s_{t+c} ("window") or s_t ("start")
 
     def __post_init__(self) -> None:
@@ -49,8 +50,8 @@ class RepresentationConfig:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
         if self.steps < 0 or self.patience < 0:
             raise ConfigError(f"steps and patience must be >= 0, got {self.steps} and {self.patience}")
-        if self.kl_weight < 0 or self.beta < 0 or self.lr <= 0:
-            raise ConfigError("kl_weight and beta must be >= 0 and lr > 0")
+        if self.kl_weight < 0 or self.beta < 0 or self.lr <= 0 or self.eta_weight < 0:
+            raise ConfigError("kl_weight, beta and eta_weight must be >= 0 and lr > 0")
         if not 0.0 <= self.val_fraction < 1.0:
             raise ConfigError(f"val_fraction must be in [0, 1), got {self.val_fraction}")
         if self.checkpoint_interval % self.eval_interval:

@@ -63,6 +63,22 @@ def loss_terms(
     return {name: terms[name].mean() if name in terms else zero for name in TERMS}
 
 
+def eta_steering(
+    model: ScVAE, mean: Tensor, state: Tensor, eta: Tensor, generator: torch.Generator
+) -> Tensor:
+    """(eta(decode(z, s_t, eta')) - eta')^2 with eta' the batch's eta shuffled: makes a_eta steer.
+
+    Without it the decoder can ignore eta (z already carries it), and a_eta is a dead action
+    dimension. The shuffled targets stay inside the data's eta range; z is the posterior mean,
+    detached, so only the decoder learns to follow eta.
+    """
+    order = torch.randperm(len(eta), generator=generator, device=generator.device).to(eta.device)
+    target = eta[order]
+    decoded = model.action_head(model.trunk(mean.detach(), state, target))
+    steered, _ = transition_scale_torch(decoded, model.action_low, model.action_high)
+    return (steered - target).square().mean()
+
+
 def total_loss(terms: dict[str, Tensor], kl_weight: float, beta: float) -> Tensor:
     """L_MARS = recon + zeta + kl_weight * KL + beta * L_dy (paper Eq. 8)."""
     return terms["reconstruction"] + terms["zeta"] + kl_weight * terms["kl"] + beta * terms["dynamics"]

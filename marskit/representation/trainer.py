@@ -11,7 +11,7 @@ from torch import Tensor
 from marskit.data.windows import WindowBatch, Windows
 from marskit.device import resolve_device
 from marskit.representation.config import RepresentationConfig
-from marskit.representation.losses import TERMS, loss_terms, total_loss
+from marskit.representation.losses import TERMS, eta_steering, loss_terms, total_loss
 from marskit.representation.representation import Representation
 
 EVAL_CHUNK = 8192
@@ -52,6 +52,9 @@ class RepresentationTrainer:
         out = self.model(actions, states, eta, noise)
         terms = loss_terms(self.model, out, actions, zeta, residual, self.config.reduction)
         loss = total_loss(terms, self.config.kl_weight, self.config.beta)
+        if self.config.eta_weight > 0 and self.model.config.use_scale:
+            steer = eta_steering(self.model, out.mean, states[:, 0], eta, self.generator)
+            loss = loss + self.config.eta_weight * steer
         self.optimizer.zero_grad(set_to_none=False)
         loss.backward()
         self.optimizer.step()
