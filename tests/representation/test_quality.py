@@ -19,10 +19,10 @@ from .helpers import PARENT, synthetic_environment, synthetic_episodes, tiny_con
 ENV = synthetic_environment()
 
 
-def _pretrained(steps: int, **overrides):
+def _pretrained(steps: int, name: str = "q", **overrides):
     config = tiny_config(steps=steps, eval_interval=50, checkpoint_interval=50, **overrides)
     episodes = synthetic_episodes(count=12, length=40)
-    artifact = pretrain_episodes(episodes, ENV, [PARENT], config, name=f"q{steps}", device="cpu")
+    artifact = pretrain_episodes(episodes, ENV, [PARENT], config, name=f"{name}{steps}", device="cpu")
     windows = make_windows(episodes, config.interval, -np.ones(2), np.ones(2))
     return load_representation(artifact.ref), windows, artifact
 
@@ -98,3 +98,11 @@ def test_inspect_reports_json_for_a_pretrained_representation() -> None:
     assert report["extra"]["dataset"] == "test/hopper-q-v0"
     listed = runner.invoke(app, ["artifacts", "list"])
     assert f"{report['reach']['decoded_abs_action']:.2f}" in listed.output
+
+
+def test_the_eta_steering_term_widens_the_eta_response() -> None:
+    plain, windows, _ = _pretrained(100, lr=3e-3)
+    steered, _, _ = _pretrained(100, "steered", lr=3e-3, eta_weight=100.0)
+    flat, wide = quality_from_windows(plain, windows).eta, quality_from_windows(steered, windows).eta
+    assert wide.range > 3 * flat.range
+    assert wide.decoded_eta[-1] > wide.decoded_eta[0]
