@@ -100,6 +100,7 @@ def test_inspect_reports_json_for_a_pretrained_representation() -> None:
     assert f"{report['reach']['decoded_abs_action']:.2f}" in listed.output
 
 
+@pytest.mark.slow
 def test_the_eta_steering_term_widens_the_eta_response() -> None:
     plain, windows, _ = _pretrained(100, lr=3e-3)
     steered, _, _ = _pretrained(100, "steered", lr=3e-3, eta_weight=100.0)
