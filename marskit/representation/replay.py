@@ -5,7 +5,8 @@
   would produce, decoded from s_t) and the projection is played instead; errors compound, since
   the state drifts away from where the policy would be;
 - tracking_error: along the policy's own trajectory, the relative error (MSE / variance of the
-  sequences) of projecting each full sequence with the states it produced: no compounding.
+  sequences) of projecting each full sequence with the states it produced: no compounding
+  (`tracking_mse` is the plain mean squared error, for policies whose sequences barely vary).
 An encoder conditioned on the future states needs the states a sequence would produce before it
 is played: those come from a lookahead on a copy of the MuJoCo state, restored afterwards.
 """
@@ -91,6 +92,7 @@ def replay(
         u, s = np.stack(actions), np.stack([x for e in own for x in e["states"]])
         decoded = project(rep, u, s)
         result["tracking_error"] = relative_error(decoded, u)
+        result["tracking_mse"] = float(np.square(decoded - u).mean())
         result["tracking_abs_decoded"] = float(np.abs(decoded).mean())
         result["tracking_abs_policy"] = float(np.abs(u).mean())
     return result
