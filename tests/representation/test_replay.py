@@ -22,7 +22,6 @@ def test_replay_reports_the_policy_return_and_the_projection() -> None:
         batch_size=64,
         eval_interval=30,
         checkpoint_interval=60,
-        encoder_condition=condition,
     )
     rep_ref = pretrain("test/hopper-r-v0", config, name="rep", device="cpu").ref
     values = dict(env_id="Hopper-v5", method="frameskip", schedule="constant:8", steps=1600)
