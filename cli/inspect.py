@@ -8,7 +8,7 @@ import math
 import typer
 from rich.table import Table
 
-from marskit.policy import load_policy
+from marskit.finetune import load_policy
 from marskit.representation import load_representation
 from marskit.representation.measure import format_number, measure_quality
 from marskit.representation.quality import Quality

@@ -15,13 +15,12 @@ import numpy as np
 from marskit.data.windows import Windows, make_windows
 from marskit.errors import CompatibilityError, DatasetError
 from marskit.representation.families import simulate_families
-from marskit.representation.quality import Quality, quality_from_windows
-from marskit.representation.representation import Representation
+from marskit.representation.quality import Measurable, Quality, quality_from_windows
 
 FAMILY_WINDOWS = 256
 
 
-def parent_dataset(rep: Representation) -> str:
+def parent_dataset(rep: Measurable) -> str:
     """The id of the dataset the representation was pretrained on (from its manifest's parents)."""
     parents = rep.artifact.manifest.get("parents", []) if rep.artifact is not None else []
     for parent in parents:
@@ -30,7 +29,7 @@ def parent_dataset(rep: Representation) -> str:
     raise DatasetError("the representation records no parent dataset; name one with --dataset")
 
 
-def held_out(rep: Representation, windows: Windows, same_data: bool) -> Windows:
+def held_out(rep: Measurable, windows: Windows, same_data: bool) -> Windows:
     """The validation windows of pretraining when `windows` is its data, otherwise all of them."""
     config = rep.artifact.manifest.get("config", {}) if rep.artifact is not None else {}
     fraction = float(config.get("val_fraction", 0.0))
@@ -41,7 +40,7 @@ def held_out(rep: Representation, windows: Windows, same_data: bool) -> Windows:
 
 
 def measure_quality(
-    rep: Representation,
+    rep: Measurable,
     dataset: str | None = None,
     seed: int = 0,
     policy: Any = None,
@@ -77,7 +76,7 @@ def measure_quality(
     return dataclasses.replace(result, replay=replayed, extra=extra)
 
 
-def _maybe_parent(rep: Representation) -> str | None:
+def _maybe_parent(rep: Measurable) -> str | None:
     try:
         return parent_dataset(rep)
     except DatasetError:

@@ -15,18 +15,36 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from marskit.data.windows import Windows, transition_scale
-from marskit.representation.representation import Representation
 
 STRONG = 0.8  # |a| above this share of the bound counts as a strong push
 ETA_GRID = 11  # a_eta values from -1 to 1
 STATES = 128  # probe states for reach and eta response
 LATENTS = 32  # uniform latent actions per probe state
 HELD_OUT = 4096  # most held-out windows per reconstruction family
+
+
+class Measurable(Protocol):
+    """What the measurements use of a `Representation` (kept structural: no import cycle)."""
+
+    artifact: Any
+    model: Any
+
+    @property
+    def interval(self) -> int: ...
+    @property
+    def latent_dim(self) -> int: ...
+    @property
+    def action_low(self) -> np.ndarray: ...
+    @property
+    def action_high(self) -> np.ndarray: ...
+    def encode(self, actions: Any, states: Any) -> Any: ...
+    def decode(self, state: Any, latent_action: Any) -> Any: ...
+    def check_compatible(self, obs_dim: int, act_dim: int, interval: int | None = None) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -92,13 +110,13 @@ def relative_error(decoded: np.ndarray, reference: np.ndarray) -> float:
     return mse / max(variance, 1e-12)
 
 
-def project(rep: Representation, actions: np.ndarray, states: np.ndarray) -> np.ndarray:
+def project(rep: Measurable, actions: np.ndarray, states: np.ndarray) -> np.ndarray:
     """decode(s_t, encode(u, s_t..s_{t+c})): the closest sequence a latent action reaches."""
     latent = rep.encode(actions.astype(np.float32), states.astype(np.float32))
     return np.asarray(rep.decode(states[:, 0].astype(np.float32), latent))
 
 
-def measure_reach(rep: Representation, states: np.ndarray, data_actions: np.ndarray, seed: int) -> Reach:
+def measure_reach(rep: Measurable, states: np.ndarray, data_actions: np.ndarray, seed: int) -> Reach:
     """Decode LATENTS uniform latent actions at each probe state; compare with the data's actions."""
     rng = np.random.default_rng(seed)
     n = len(states)
@@ -117,7 +135,7 @@ def measure_reach(rep: Representation, states: np.ndarray, data_actions: np.ndar
     )
 
 
-def measure_eta(rep: Representation, states: np.ndarray, data_eta: np.ndarray, seed: int) -> EtaResponse:
+def measure_eta(rep: Measurable, states: np.ndarray, data_eta: np.ndarray, seed: int) -> EtaResponse:
     """Mean eta of sequences decoded from uniform a_z at each a_eta of a grid over [-1, 1]."""
     rng = np.random.default_rng(seed + 1)
     grid = np.linspace(-1.0, 1.0, ETA_GRID)
@@ -134,7 +152,7 @@ def measure_eta(rep: Representation, states: np.ndarray, data_eta: np.ndarray, s
 
 
 def quality_from_windows(
-    rep: Representation,
+    rep: Measurable,
     windows: Windows,
     seed: int = 0,
     families: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,

@@ -19,8 +19,7 @@ import numpy as np
 
 from marskit.envs import FragmentaryInteraction, make_env, parse_schedule
 from marskit.errors import CompatibilityError
-from marskit.representation.quality import project, relative_error
-from marskit.representation.representation import Representation
+from marskit.representation.quality import Measurable, project, relative_error
 
 
 def _lookahead(env: Any, obs: np.ndarray, sequence: np.ndarray) -> np.ndarray:
@@ -40,13 +39,13 @@ def _lookahead(env: Any, obs: np.ndarray, sequence: np.ndarray) -> np.ndarray:
     return np.asarray(states, dtype=np.float32)
 
 
-def _states_for(rep: Representation, env: Any, obs: np.ndarray, sequence: np.ndarray) -> np.ndarray:
+def _states_for(rep: Measurable, env: Any, obs: np.ndarray, sequence: np.ndarray) -> np.ndarray:
     if rep.model.config.encoder_condition == "start":
         return np.repeat(obs[None].astype(np.float32), len(sequence) + 1, axis=0)
     return _lookahead(env, obs, sequence)
 
 
-def _episode(rep: Representation, policy: Any, env: Any, seed: int, projected: bool) -> dict[str, Any]:
+def _episode(rep: Measurable, policy: Any, env: Any, seed: int, projected: bool) -> dict[str, Any]:
     obs, _ = env.reset(seed=seed)
     total, done = 0.0, False
     tracked_u, tracked_states = [], []
@@ -66,7 +65,7 @@ def _episode(rep: Representation, policy: Any, env: Any, seed: int, projected: b
 
 
 def replay(
-    rep: Representation, policy: Any, episodes: int = 2, seed: int = 10_000, schedule: str | None = None
+    rep: Measurable, policy: Any, episodes: int = 2, seed: int = 10_000, schedule: str | None = None
 ) -> dict[str, float]:
     """policy_return, replay_return, kept (their ratio) and tracking_error over `episodes` episodes."""
     env_id = policy.environment.get("id")

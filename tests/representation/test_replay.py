@@ -27,7 +27,7 @@ def test_replay_reports_the_policy_return_and_the_projection() -> None:
     values = dict(env_id="Hopper-v5", method="frameskip", schedule="constant:8", steps=1600)
     values.update(learning_starts=400, eval_every=1600, eval_episodes=1, checkpoint_every=800)
     result = finetune(
-        None, FinetuneConfig(**values, td3=TD3Config(batch_size=32, hidden=(32, 32))), name="fs"
+        None, FinetuneConfig(**values, learner=TD3Config(batch_size=32, hidden=(32, 32))), name="fs"
     )
     policy = load_policy(result.artifact.ref)
     rep = load_representation(rep_ref)
