@@ -34,8 +34,8 @@ def list_artifacts(as_json: bool = json_option()) -> None:
 
 
 def checked_table(checked: list[Checked]) -> Table:
-    table = Table("ref", "kind", "environment", "created", "parents", "status")
-    for record in (c.as_record() for c in checked):
+    table = Table("ref", "kind", "environment", "created", "parents", "reach |a| (data)", "status")
+    for check, record in ((c, c.as_record()) for c in checked):
         status = record["status"]
         table.add_row(
             record["ref"],
@@ -43,6 +43,7 @@ def checked_table(checked: list[Checked]) -> Table:
             record["environment"] or "",
             record["created"] or "",
             ", ".join(str(p) for p in record["parents"]),
+            _reach((check.manifest or {}).get("metrics", {})),
             status if status == "ok" else f"[red]{escape(status)}[/red]",
         )
     return table
@@ -60,6 +61,13 @@ def verify(
     elif checked:
         console.print(checked_table(checked))
     require_healthy(checked)
+
+
+def _reach(metrics: dict[str, Any]) -> str:
+    """A representation's decoded mean |a| from uniform latent actions, and the data's (inspect)."""
+    if "quality/reach_abs_action" not in metrics:
+        return ""
+    return f"{metrics['quality/reach_abs_action']:.2f} ({metrics['quality/data_abs_action']:.2f})"
 
 
 @app.command("show")

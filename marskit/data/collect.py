@@ -44,7 +44,8 @@ class CollectConfig:
     dataset_id: str = setting(help="the new Minari id namespace/name-vN; never overwritten")
     policy: str = setting(
         "random",
-        "random | colored:BETA (0 white, 1 pink, 2 red) | waypoint (PointMaze) | "
+        "random | colored:BETA (0 white, 1 pink, 2 red) | mix or mix:uniform,hold,bangbang,sine,colored "
+        "(segments of structured signals) | waypoint (PointMaze) | "
         "REF (REF: a policy artifact made by marskit finetune)",
     )
     steps: int | None = setting(None, "collect this many steps (or give episodes)")

@@ -1,4 +1,4 @@
-"""The sc-VAE pretraining config (DESIGN section 2); the same object goes into the run and the artifact."""
+"""The sc-VAE pretraining config; the same object goes into the run and the artifact."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from marskit.errors import ConfigError
 
 Reduction = Literal["sum", "mean"]
 ActionHead = Literal["tanh", "linear"]
+EncoderCondition = Literal["window", "start"]
 
 
 @dataclass(frozen=True)
@@ -20,7 +21,7 @@ class RepresentationConfig:
     interval: int = 8  # c: actions per window, the executor's c_max (paper default 8)
     latent_dim: int = 8  # d1: size of the latent z (paper default 8)
     hidden: int = 256  # width of every hidden layer (paper Table 3: 256)
-    kl_weight: float = 0.05  # weight of KL(q || N(0, I)); paper 0.5 with "mean" (collapses, DESIGN)
+    kl_weight: float = 0.05  # weight of KL(q || N(0, I)); 0.5 with "mean" collapses the latent
     beta: float = 5.0  # weight of the dynamics term beta * L_dy (paper Eq. 8: 5)
     lr: float = 1e-4  # Adam learning rate (paper Table 4: 1e-4)
     batch_size: int = 128  # windows per gradient step (paper Table 4: 128)
@@ -36,6 +37,8 @@ class RepresentationConfig:
     eval_interval: int = 500  # steps between train/validation logs (and progress updates)
     checkpoint_interval: int = 2_000  # steps between resumable checkpoints (a multiple of eval_interval)
     bound_percentiles: tuple[float, float] = (2.0, 98.0)  # latent bounds: percentiles of encoded means
+    eta_weight: float = 0.0  # weight of the eta-steering term (0 = off): decoded eta must follow a_eta
+    encoder_condition: EncoderCondition = "window"  # encoder sees s_t..s_{t+c} ("window") or s_t ("start")
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -50,8 +53,8 @@ class RepresentationConfig:
             raise ConfigError(f"interval must be at most {MAX_INTERVAL:,} steps, got {self.interval}")
         if self.steps < 0 or self.patience < 0:
             raise ConfigError(f"steps and patience must be >= 0, got {self.steps} and {self.patience}")
-        if self.kl_weight < 0 or self.beta < 0 or self.lr <= 0:
-            raise ConfigError("kl_weight and beta must be >= 0 and lr > 0")
+        if self.kl_weight < 0 or self.beta < 0 or self.lr <= 0 or self.eta_weight < 0:
+            raise ConfigError("kl_weight, beta and eta_weight must be >= 0 and lr > 0")
         if not 0.0 <= self.val_fraction < 1.0:
             raise ConfigError(f"val_fraction must be in [0, 1), got {self.val_fraction}")
         if self.checkpoint_interval % self.eval_interval:
@@ -61,3 +64,5 @@ class RepresentationConfig:
             raise ConfigError(f"bound_percentiles must satisfy 0 <= low < high <= 100, got {low, high}")
         if self.reduction not in ("sum", "mean") or self.action_head not in ("tanh", "linear"):
             raise ConfigError("reduction must be sum|mean and action_head tanh|linear")
+        if self.encoder_condition not in ("window", "start"):
+            raise ConfigError(f"encoder_condition must be window or start, got {self.encoder_condition!r}")
