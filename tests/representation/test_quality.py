@@ -29,7 +29,7 @@ def _pretrained(steps: int, name: str = "q", **overrides):
 
 @pytest.mark.slow
 def test_an_untrained_representation_scores_worse_than_a_trained_one() -> None:
-    trained, windows, artifact = _pretrained(100, lr=3e-3)
+    trained, windows, artifact = _pretrained(100, lr=3e-3, val_fraction=0.0)  # all 12 episodes fit
     untrained, _, _ = _pretrained(0)
     good, poor = quality_from_windows(trained, windows), quality_from_windows(untrained, windows)
     assert good.reconstruction["data"] < 0.5 < 0.9 < poor.reconstruction["data"]
@@ -102,8 +102,9 @@ def test_inspect_reports_json_for_a_pretrained_representation() -> None:
 
 @pytest.mark.slow
 def test_the_eta_steering_term_widens_the_eta_response() -> None:
-    plain, windows, _ = _pretrained(100, lr=3e-3)
-    steered, _, _ = _pretrained(100, "steered", lr=3e-3, eta_weight=100.0)
+    # on this tiny data the term needs a large weight to dominate (seeds 0-2: 10-75x the plain range)
+    plain, windows, _ = _pretrained(300, lr=3e-3)
+    steered, _, _ = _pretrained(300, "steered", lr=3e-3, eta_weight=1000.0)
     flat, wide = quality_from_windows(plain, windows).eta, quality_from_windows(steered, windows).eta
-    assert wide.range > 3 * flat.range
+    assert wide.range > 5 * flat.range
     assert wide.decoded_eta[-1] > wide.decoded_eta[0]
