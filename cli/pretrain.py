@@ -5,14 +5,24 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import click
 import typer
 from rich.table import Table
 
+from marskit.core.config import field_help
 from marskit.core.device import resolve_device
-from marskit.errors import ConfigError
-from marskit.representation import pretrain, pretrain_config
+from marskit.representation import RepresentationConfig, pretrain, pretrain_config
 from marskit_cli.common import config_option, console, device_option, progress_bar
+
+
+def _option(field: str, flag: str, **kwargs: Any) -> Any:
+    """A command-line option for a RepresentationConfig field, with the field's own help text."""
+    return typer.Option(None, flag, help=field_help(RepresentationConfig, field), **kwargs)
+
+
+OPTION_FIELDS = (
+    "interval", "latent_dim", "steps", "seed", "kl_weight", "beta", "lr", "batch_size", "hidden",
+    "reduction", "patience", "eta_weight", "encoder_condition",
+)  # fmt: skip
 
 
 def pretrain_command(
@@ -20,17 +30,19 @@ def pretrain_command(
         None, help="Dataset id (see `marskit datasets list`) or folder; not needed with --resume."
     ),
     name: str | None = typer.Option(None, "--name", help="Artifact name; each training makes NAME:vK+1."),
-    interval: int | None = typer.Option(None, "--interval", min=1, help="c: actions per window."),
-    latent_dim: int | None = typer.Option(None, "--latent-dim", min=1, help="Latent size d1."),
-    steps: int | None = typer.Option(None, "--steps", min=0, help="Gradient steps."),
-    seed: int | None = typer.Option(None, "--seed", help="Seed of weights, split and batches."),
-    kl_weight: float | None = typer.Option(None, "--kl-weight", min=0.0, help="KL weight."),
-    beta: float | None = typer.Option(None, "--beta", min=0.0, help="Dynamics weight beta."),
-    lr: float | None = typer.Option(None, "--lr", help="Adam learning rate."),
-    batch_size: int | None = typer.Option(None, "--batch-size", min=1, help="Windows per step."),
-    hidden: int | None = typer.Option(None, "--hidden", min=1, help="Hidden width."),
-    reduction: str | None = typer.Option(None, "--reduction", help="sum (default) or mean."),
-    patience: int | None = typer.Option(None, "--patience", min=0, help="Early stopping (0 off)."),
+    interval: int | None = _option("interval", "--interval", min=1),
+    latent_dim: int | None = _option("latent_dim", "--latent-dim", min=1),
+    steps: int | None = _option("steps", "--steps", min=0),
+    seed: int | None = _option("seed", "--seed"),
+    kl_weight: float | None = _option("kl_weight", "--kl-weight", min=0.0),
+    beta: float | None = _option("beta", "--beta", min=0.0),
+    lr: float | None = _option("lr", "--lr"),
+    batch_size: int | None = _option("batch_size", "--batch-size", min=1),
+    hidden: int | None = _option("hidden", "--hidden", min=1),
+    reduction: str | None = _option("reduction", "--reduction"),
+    patience: int | None = _option("patience", "--patience", min=0),
+    eta_weight: float | None = _option("eta_weight", "--eta-weight", min=0.0),
+    encoder_condition: str | None = _option("encoder_condition", "--encoder-condition"),
     no_scale: bool = typer.Option(False, "--no-scale", help="A c-VAE: no eta condition, no zeta."),
     no_dynamics: bool = typer.Option(False, "--no-dynamics", help="No dynamics head or loss."),
     config_file: Path | None = config_option(),
@@ -40,26 +52,12 @@ def pretrain_command(
     ),
 ) -> None:
     """Pretrain the sc-VAE (MARS stage 1) and save a representation artifact."""
-    overrides: dict[str, Any] = {
-        "interval": interval,
-        "latent_dim": latent_dim,
-        "steps": steps,
-        "seed": seed,
-        "kl_weight": kl_weight,
-        "beta": beta,
-        "lr": lr,
-        "batch_size": batch_size,
-        "hidden": hidden,
-        "reduction": reduction,
-        "patience": patience,
-        "use_scale": False if no_scale else None,
-        "use_dynamics": False if no_dynamics else None,
-    }
-    try:
-        resolve_device(device)
-        config = pretrain_config(config_file, overrides, resume)
-    except ConfigError as exc:
-        raise click.UsageError(str(exc)) from None
+    given = locals()
+    overrides: dict[str, Any] = {field: given[field] for field in OPTION_FIELDS}
+    overrides["use_scale"] = False if no_scale else None
+    overrides["use_dynamics"] = False if no_dynamics else None
+    resolve_device(device)  # a bad --device fails before the dataset is read
+    config = pretrain_config(config_file, overrides, resume)
     with progress_bar("pretrain") as progress:
         artifact = pretrain(dataset, config, name=name, device=device, progress=progress, resume=resume)
     metrics = artifact.manifest["metrics"]

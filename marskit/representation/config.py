@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Literal
 
+from marskit.core.config import setting
 from marskit.envs.schedules import MAX_INTERVAL
 from marskit.errors import ConfigError
 
@@ -18,27 +19,37 @@ EncoderCondition = Literal["window", "start"]
 class RepresentationConfig:
     """Hyperparameters of the sc-VAE and its pretraining; defaults are the measured better setting."""
 
-    interval: int = 8  # c: actions per window, the executor's c_max (paper default 8)
-    latent_dim: int = 8  # d1: size of the latent z (paper default 8)
-    hidden: int = 256  # width of every hidden layer (paper Table 3: 256)
-    kl_weight: float = 0.05  # weight of KL(q || N(0, I)); 0.5 with "mean" collapses the latent
-    beta: float = 5.0  # weight of the dynamics term beta * L_dy (paper Eq. 8: 5)
-    lr: float = 1e-4  # Adam learning rate (paper Table 4: 1e-4)
-    batch_size: int = 128  # windows per gradient step (paper Table 4: 128)
-    steps: int = 20_000  # gradient steps of pretraining
-    seed: int = 0  # seeds weights, the train/validation split, batches and the reparameterisation
-    val_fraction: float = 0.1  # share of episodes held out for validation (0 = no validation)
-    standardize_states: bool = True  # standardise states and residuals with dataset statistics
-    use_scale: bool = True  # condition on eta and predict zeta (False: a c-VAE, the ablation)
-    use_dynamics: bool = True  # the dynamics head and beta * L_dy (paper Eq. 6-7)
-    reduction: Reduction = "sum"  # "sum": terms summed over elements; "mean": per element (paper)
-    action_head: ActionHead = "tanh"  # "tanh": u_hat squashed into the bounds; "linear": clip at decode
-    patience: int = 0  # evaluations without a better validation loss before stopping (0 = never)
-    eval_interval: int = 500  # steps between train/validation logs (and progress updates)
-    checkpoint_interval: int = 2_000  # steps between resumable checkpoints (a multiple of eval_interval)
-    bound_percentiles: tuple[float, float] = (2.0, 98.0)  # latent bounds: percentiles of encoded means
-    eta_weight: float = 0.0  # weight of the eta-steering term (0 = off): decoded eta must follow a_eta
-    encoder_condition: EncoderCondition = "window"  # encoder sees s_t..s_{t+c} ("window") or s_t ("start")
+    interval: int = setting(8, "c: actions per window, the executor's c_max (paper default 8)")
+    latent_dim: int = setting(8, "d1: size of the latent z (paper default 8)")
+    hidden: int = setting(256, "width of every hidden layer (paper Table 3: 256)")
+    kl_weight: float = setting(0.05, 'weight of KL(q || N(0, I)); 0.5 with "mean" collapses the latent')
+    beta: float = setting(5.0, "weight of the dynamics term beta * L_dy (paper Eq. 8: 5)")
+    lr: float = setting(1e-4, "Adam learning rate (paper Table 4: 1e-4)")
+    batch_size: int = setting(128, "windows per gradient step (paper Table 4: 128)")
+    steps: int = setting(20_000, "gradient steps of pretraining")
+    seed: int = setting(0, "seeds weights, the train/validation split, batches and the reparameterisation")
+    val_fraction: float = setting(0.1, "share of episodes held out for validation (0 = no validation)")
+    standardize_states: bool = setting(True, "standardise states and residuals with dataset statistics")
+    use_scale: bool = setting(True, "condition on eta and predict zeta (False: a c-VAE, the ablation)")
+    use_dynamics: bool = setting(True, "the dynamics head and beta * L_dy (paper Eq. 6-7)")
+    reduction: Reduction = setting("sum", '"sum": terms summed over elements; "mean": per element (paper)')
+    action_head: ActionHead = setting(
+        "tanh", '"tanh": u_hat squashed into the bounds; "linear": clip at decode'
+    )
+    patience: int = setting(0, "evaluations without a better validation loss before stopping (0 = never)")
+    eval_interval: int = setting(500, "steps between train/validation logs (and progress updates)")
+    checkpoint_interval: int = setting(
+        2_000, "steps between resumable checkpoints (a multiple of eval_interval)"
+    )
+    bound_percentiles: tuple[float, float] = setting(
+        (2.0, 98.0), "latent bounds: percentiles of encoded means"
+    )
+    eta_weight: float = setting(
+        0.0, "weight of the eta-steering term (0 = off): decoded eta must follow a_eta"
+    )
+    encoder_condition: EncoderCondition = setting(
+        "window", 'encoder sees s_t..s_{t+c} ("window") or s_t ("start")'
+    )
 
     def __post_init__(self) -> None:
         for f in fields(self):
