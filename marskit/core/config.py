@@ -32,7 +32,8 @@ def field_help(cls: type, name: str) -> str:
     for f in dataclasses.fields(cls):  # type: ignore[arg-type]
         if f.name == name:
             text = f.metadata.get(HELP, "")
-            return text[:1].upper() + text[1:] + ("" if text.endswith(".") else ".")
+            symbol = text.split(" ", 1)[0].endswith(":")  # a paper symbol such as "c:" keeps its case
+            return (text if symbol else text[:1].upper() + text[1:]) + ("" if text.endswith(".") else ".")
     raise KeyError(f"{cls.__name__} has no field {name!r}")
 
 
