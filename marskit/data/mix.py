@@ -18,6 +18,7 @@ import colorednoise
 import gymnasium as gym
 import numpy as np
 
+from marskit.data.block import BlockPolicy
 from marskit.errors import DatasetError
 
 FAMILIES = ("uniform", "hold", "bangbang", "sine", "colored")
@@ -65,19 +66,14 @@ def segment(family: str, n: int, act_dim: int, rng: np.random.Generator) -> np.n
     raise DatasetError(f"unknown family {family!r}")
 
 
-class MixPolicy:
+class MixPolicy(BlockPolicy):
     """Plays a pre-generated block of mixed segments; a new block per episode (and when one runs out)."""
 
     def __init__(
         self, space: gym.spaces.Box, rng: np.random.Generator, block: int, families: tuple[str, ...]
     ) -> None:
-        self.low = space.low.astype(np.float32)
-        self.high = space.high.astype(np.float32)
-        self.rng = rng
-        self.block = block
+        super().__init__(space, rng, block)
         self.families = families
-        self._actions = np.empty((0, len(self.low)), dtype=np.float32)
-        self._t = 0
 
     def _generate(self, n: int) -> np.ndarray:
         parts, total = [], 0
@@ -88,14 +84,3 @@ class MixPolicy:
             total += length
         normalised = np.clip(np.concatenate(parts)[:n], -1.0, 1.0)
         return ((self.high + self.low) / 2 + (self.high - self.low) / 2 * normalised).astype(np.float32)
-
-    def reset(self, observation: np.ndarray) -> None:
-        self._actions = self._generate(self.block)
-        self._t = 0
-
-    def act(self, observation: np.ndarray) -> np.ndarray:
-        if self._t == len(self._actions):
-            self.reset(observation)
-        action = self._actions[self._t]
-        self._t += 1
-        return action

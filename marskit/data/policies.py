@@ -15,6 +15,8 @@ import colorednoise
 import gymnasium as gym
 import numpy as np
 
+from marskit.data.block import BlockPolicy
+from marskit.data.mix import MixPolicy, parse_families
 from marskit.errors import CompatibilityError, DatasetError
 
 _DEFAULT_BLOCK = 1000
@@ -28,40 +30,14 @@ class CollectionPolicy(Protocol):
         """The float32 action, inside the bounds, to execute now."""
 
 
-class _BlockPolicy:
-    """Plays a pre-generated block of actions; a new block per episode (and when one runs out)."""
-
-    def __init__(self, space: gym.spaces.Box, rng: np.random.Generator, block: int) -> None:
-        self.low = space.low.astype(np.float32)
-        self.high = space.high.astype(np.float32)
-        self.rng = rng
-        self.block = block
-        self._actions = np.empty((0, space.shape[0]), dtype=np.float32)
-        self._t = 0
-
-    def _generate(self, n: int) -> np.ndarray:
-        raise NotImplementedError
-
-    def reset(self, observation: np.ndarray) -> None:
-        self._actions = np.clip(self._generate(self.block).astype(np.float32), self.low, self.high)
-        self._t = 0
-
-    def act(self, observation: np.ndarray) -> np.ndarray:
-        if self._t == len(self._actions):
-            self.reset(observation)
-        action = self._actions[self._t]
-        self._t += 1
-        return action
-
-
-class RandomPolicy(_BlockPolicy):
+class RandomPolicy(BlockPolicy):
     """Uniform in the action box."""
 
     def _generate(self, n: int) -> np.ndarray:
         return self.rng.uniform(self.low, self.high, size=(n, len(self.low)))
 
 
-class ColoredNoisePolicy(_BlockPolicy):
+class ColoredNoisePolicy(BlockPolicy):
     """Gaussian noise with a 1/f^beta spectrum per action dimension (0 white, 1 pink, 2 red).
 
     Unit variance in the normalised box (std = half the action range), clipped to the bounds.
@@ -151,8 +127,6 @@ def make_policy(spec: str, env: gym.Env, rng: np.random.Generator) -> Collection
     if spec.startswith("colored:"):
         return ColoredNoisePolicy(space, rng, episode_block(env), parse_beta(spec))
     if spec == "mix" or spec.startswith("mix:"):
-        from marskit.data.mix import MixPolicy, parse_families
-
         return MixPolicy(space, rng, episode_block(env), parse_families(spec))
     if spec == "waypoint":
         from marskit.data.waypoint import WaypointPolicy
