@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import torch
 
 from marskit.errors import ConfigError
-from marskit.learners.offpolicy import OffPolicyLearner, check_hidden, check_positive
+from marskit.learners.offpolicy import OffPolicyLearner, check_correlation, check_hidden, check_positive
 
 
 @dataclass(frozen=True)
@@ -22,10 +22,12 @@ class DDPGConfig:
     critic_lr: float = 3e-4  # Adam step size of the critic (MARS Table 4)
     tau: float = 0.005  # Polyak factor of the target networks (TD3's choice; DDPG paper 0.001)
     exploration_noise: float = 0.1  # std of the Gaussian noise added by act(explore=True)
+    exploration_correlation: float = 0.0  # rho of AR(1) exploration noise across decisions (0: i.i.d.)
     batch_size: int = 128  # minibatch size for the caller's sampling (MARS Table 4)
     hidden: tuple[int, ...] = (256, 256)  # hidden layer sizes of actor and critic (MARS Table 2)
 
     def __post_init__(self) -> None:
+        check_correlation(self)
         check_positive(self, ("actor_lr", "critic_lr", "batch_size"))
         check_hidden(self)
         if not 0.0 < self.tau <= 1.0:

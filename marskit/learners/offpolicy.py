@@ -53,6 +53,12 @@ def check_positive(config: Any, names: Iterable[str]) -> None:
             raise ConfigError(f"{type(config).__name__}.{name} must be positive, got {getattr(config, name)}")
 
 
+def check_correlation(config: Any) -> None:
+    rho = config.exploration_correlation
+    if not 0.0 <= rho < 1.0:
+        raise ConfigError(f"{type(config).__name__}.exploration_correlation must be in [0, 1), got {rho}")
+
+
 def check_hidden(config: Any) -> None:
     if not config.hidden or any(int(h) <= 0 for h in config.hidden):
         raise ConfigError(f"{type(config).__name__}.hidden must be positive layer sizes, got {config.hidden}")
@@ -80,16 +86,26 @@ class OffPolicyLearner:
         self.explore_rng = np.random.default_rng(int(explore_seed))
         self.updates = 0
         self.last_actor_loss = 0.0
+        self.explore_noise: np.ndarray | None = None  # the last correlated exploration noise
         self._actor_params = list(self.actor.parameters())
         self._online = [*self.actor.parameters(), *self.critic.parameters()]
         self._targets = [*self.target_actor.parameters(), *self.target_critic.parameters()]
 
     def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
-        """pi(obs) in [-1, 1]; with `explore`, plus N(0, exploration_noise) and clipped to the box."""
+        """pi(obs) in [-1, 1]; with `explore`, plus noise of std exploration_noise, clipped to the box.
+
+        With `exploration_correlation` rho > 0 the noise is AR(1) across calls,
+        e_t = rho * e_{t-1} + sqrt(1 - rho^2) * N(0, sigma^2), so a perturbation persists for about
+        1 / (1 - rho) decisions with the same stationary std.
+        """
         with torch.inference_mode():
             action = self.actor(obs_tensor(obs, self.obs_dim, self.device)).cpu().numpy()
         if explore:
             noise = self.explore_rng.normal(0.0, self.config.exploration_noise, size=action.shape)
+            rho = self.config.exploration_correlation
+            if rho and self.explore_noise is not None and self.explore_noise.shape == noise.shape:
+                noise = rho * self.explore_noise + np.sqrt(1.0 - rho**2) * noise
+            self.explore_noise = noise if rho else None
             action = np.clip(action + noise, -1.0, 1.0)
         return action.astype(np.float32, copy=False)
 
@@ -122,6 +138,7 @@ class OffPolicyLearner:
             "explore_rng": copy.deepcopy(self.explore_rng.bit_generator.state),
             "updates": self.updates,
             "last_actor_loss": self.last_actor_loss,
+            "explore_noise": None if self.explore_noise is None else self.explore_noise.copy(),
         }
 
     def load_state(self, state: Mapping[str, Any]) -> None:
@@ -139,3 +156,5 @@ class OffPolicyLearner:
         self.explore_rng.bit_generator.state = copy.deepcopy(state["explore_rng"])
         self.updates = int(state["updates"])
         self.last_actor_loss = float(state["last_actor_loss"])
+        noise = state.get("explore_noise")
+        self.explore_noise = None if noise is None else np.array(noise, dtype=np.float64)

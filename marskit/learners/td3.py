@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import torch
 
 from marskit.errors import ConfigError
-from marskit.learners.offpolicy import OffPolicyLearner, check_hidden, check_positive
+from marskit.learners.offpolicy import OffPolicyLearner, check_correlation, check_hidden, check_positive
 
 
 @dataclass(frozen=True)
@@ -26,10 +26,12 @@ class TD3Config:
     noise_clip: float = 0.5  # the smoothing noise is clipped to [-noise_clip, noise_clip]
     policy_delay: int = 2  # actor and target updates happen every policy_delay critic updates
     exploration_noise: float = 0.1  # std of the Gaussian noise added by act(explore=True)
+    exploration_correlation: float = 0.0  # rho of AR(1) exploration noise across decisions (0: i.i.d.)
     batch_size: int = 128  # minibatch size for the caller's sampling (MARS Table 4; sfujim 256)
     hidden: tuple[int, ...] = (256, 256)  # hidden layer sizes of actor and critics (MARS Table 2)
 
     def __post_init__(self) -> None:
+        check_correlation(self)
         check_positive(self, ("actor_lr", "critic_lr", "policy_delay", "batch_size"))
         check_hidden(self)
         if not 0.0 < self.tau <= 1.0:
