@@ -168,6 +168,11 @@ def _flat(values: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
+def recorded_config(resume: str | Path | None, stage: str) -> dict[str, Any] | None:
+    """The config values run `resume` of `stage` was started with (None for a new run)."""
+    return None if resume is None else Run.open(resume, stage).recorded()["config"]
+
+
 @functools.cache
 def _warn_no_tensorboard() -> None:
     log.warning("tensorboard is not installed: runs log CSV files only (%s)", install_hint("tensorboard"))

@@ -119,7 +119,8 @@ class FinetuneLoop:
         """One decision: choose, execute under the schedule, let the driver store and learn."""
         cfg = self.config
         action = self.driver.act(obs, self.env_steps)
-        self._recent.append(obs)
+        if self.representation is not None:
+            self._recent.append(obs)
         env_action = to_box(action, self.low, self.high).reshape(self.action_shape)
         next_obs, reward_sum, terminated, truncated, info = self.env.step(env_action)
         k = int(info.get("executed_steps", 1))

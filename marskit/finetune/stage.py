@@ -17,11 +17,11 @@ from marskit.artifacts import Artifact, ArtifactStore
 from marskit.artifacts.store import check_name
 from marskit.core.config import config_from_dict, config_to_dict, resolve_config
 from marskit.core.device import resolve_device
-from marskit.core.runs import ProgressCallback, Run
+from marskit.core.runs import ProgressCallback, Run, recorded_config
 from marskit.core.seeds import RunSeeds
 from marskit.data.store import open_dataset
 from marskit.envs import describe_spaces, make_env, parse_schedule
-from marskit.errors import ConfigError, DatasetError, RunError
+from marskit.errors import ConfigError, DatasetError, MarskitError, RunError
 from marskit.evaluation import EvaluationResult
 from marskit.finetune.config import FinetuneConfig
 from marskit.finetune.loop import FinetuneLoop
@@ -51,8 +51,7 @@ def finetune_config(
     file: Path | None = None, overrides: dict[str, Any] | None = None, resume: str | Path | None = None
 ) -> FinetuneConfig:
     """The config by the one merge rule: defaults < TOML < options; a resumed run keeps its own."""
-    recorded = Run.open(resume, STAGE).recorded()["config"] if resume is not None else None
-    return resolve_config(FinetuneConfig, file, overrides, recorded, source=f"run {resume}")
+    return resolve_config(FinetuneConfig, file, overrides, recorded_config(resume, STAGE), f"run {resume}")
 
 
 def finetune(
@@ -157,7 +156,7 @@ def _pinned_representation(
         return None
     try:
         rep = load_representation(pin["ref"], device=device)
-    except Exception as exc:
+    except MarskitError as exc:
         raise RunError(f"run {run.id} started with {pin['ref']}, which cannot be loaded now: {exc}") from None
     assert rep.artifact is not None
     if rep.artifact.as_parent()["manifest_sha256"] != pin["manifest_sha256"]:

@@ -21,7 +21,7 @@ from marskit.artifacts import Artifact, ArtifactStore
 from marskit.artifacts.store import check_name
 from marskit.core.checkpoint import load_state, save_state
 from marskit.core.config import config_from_dict, config_to_dict, resolve_config
-from marskit.core.runs import ProgressCallback, Run
+from marskit.core.runs import ProgressCallback, Run, recorded_config
 from marskit.core.seeds import PretrainSeeds
 from marskit.data.episodes import Episode
 from marskit.data.windows import Windows, make_windows
@@ -80,7 +80,7 @@ def pretrain_config(
     file: Path | None = None, overrides: dict[str, Any] | None = None, resume: str | Path | None = None
 ) -> RepresentationConfig:
     """The config by the one merge rule: defaults < TOML < options; a resumed run keeps its own."""
-    recorded = Run.open(resume, STAGE).recorded()["config"] if resume is not None else None
+    recorded = recorded_config(resume, STAGE)
     return resolve_config(RepresentationConfig, file, overrides, recorded, source=f"run {resume}")
 
 
