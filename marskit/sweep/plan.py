@@ -157,7 +157,11 @@ def _trial(
         values["schedule"] = schedule
     config = config_to_dict(config_from_dict(FinetuneConfig, values, source=f"{source}: finetune"))
     shown = schedule if method != "ideal" else None
-    name = names.trial_name(spec.name, env_id, method, algo, shown, seed, [config, representation])
+    # the settings away from their defaults name the trial: a setting that a newer marskit adds (with
+    # a default) or that a spec spells out at its default leaves finished trials finished
+    defaults = config_to_dict(FinetuneConfig(algo=algo))
+    key = [_differences(config, defaults), representation]
+    name = names.trial_name(spec.name, env_id, method, algo, shown, seed, key)
     record = {
         "env": env_id,
         "schedule": shown,
@@ -179,3 +183,16 @@ def _trial(
         needs=needs,
         inputs=inputs,
     )
+
+
+def _differences(values: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
+    """The entries of `values` that differ from `defaults`, tables compared key by key."""
+    changed: dict[str, Any] = {}
+    for key, value in values.items():
+        default = defaults.get(key)
+        if isinstance(value, dict) and isinstance(default, dict):
+            if inner := _differences(value, default):
+                changed[key] = inner
+        elif value != default:
+            changed[key] = value
+    return changed

@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from marskit.errors import ConfigError
-from marskit.sweep import load_spec, plan_sweep
+from marskit.sweep import load_spec, plan, plan_sweep
 from marskit_cli.main import app
 from tests.sweep.helpers import tiny_spec, write_toml
 
@@ -65,6 +65,25 @@ def test_each_algo_takes_its_own_learner_settings(tmp_path) -> None:
     plan = plan_sweep(load_spec(write_toml(tmp_path / "s.toml", values)))
     learner = {t.params["config"]["algo"]: t.params["config"]["learner"] for t in plan.trials}
     assert learner["ppo"]["n_steps"] == 64 and learner["td3"]["batch_size"] == 32
+
+
+def test_a_trial_is_named_by_its_settings_away_from_the_defaults(tmp_path, monkeypatch) -> None:
+    def names(**finetune) -> list[str]:
+        values = tiny_spec(methods=["frameskip"], seeds=[0])
+        values["finetune"].update(finetune)
+        return [t.name for t in plan_sweep(load_spec(write_toml(tmp_path / "s.toml", values))).trials]
+
+    plain = names()
+    assert names(relabel_factor=0.0, gamma=0.99) == plain  # defaults spelled out: the same trial
+    # an older marskit, without a setting that today's has at its default, named the same trial
+    to_dict = plan.config_to_dict
+    monkeypatch.setattr(
+        plan, "config_to_dict", lambda c: {k: v for k, v in to_dict(c).items() if k != "relabel_factor"}
+    )
+    assert names() == plain
+    monkeypatch.undo()
+    assert names(gamma=0.9) != plain
+    assert names(learner={"batch_size": 32, "tau": 0.01}) != names(learner={"batch_size": 32})
 
 
 @pytest.mark.parametrize(
