@@ -13,6 +13,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from marskit.errors import ConfigError
 from marskit.sweep import LocalBackend, SweepInterrupted, SweepProgress, load_spec, run_sweep
+from marskit_cli.app import Terminated
 from marskit_cli.common import console, device_option, show_path
 
 
@@ -42,7 +43,7 @@ def sweep(
         raise click.UsageError(str(exc)) from None
     except SweepInterrupted as exc:
         click.echo(f"marskit: {exc}: marskit sweep {spec} --out {folder}", err=True)
-        sys.exit(130)
+        sys.exit(143 if isinstance(exc.__cause__, Terminated) else 130)
     progress = result.progress
     summary = f"{progress.finished} trials run, {progress.skipped} already done, {progress.failed} failed"
     console.print(summary, highlight=False)

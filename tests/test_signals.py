@@ -132,3 +132,20 @@ def test_a_worker_crash_is_reported_with_its_error() -> None:
 
     with pytest.raises(WorkerCrashed, match=r"worker 0 crashed: ValueError: no such thing"):
         run_workers(multiprocessing.get_context("forkserver"), failing_worker, [()], lambda i, v: None)
+
+
+def test_sigterm_stops_a_sweep_with_143_and_the_command_that_continues(isolated_home: Path) -> None:
+    from tests.sweep.helpers import tiny_spec, write_toml
+
+    spec = tiny_spec(methods=["frameskip"], steps=1_000_000)
+    spec["finetune"]["checkpoint_every"] = 1000
+    path = write_toml(isolated_home / "long.toml", spec)
+    out = isolated_home / "out"
+    process = start("sweep", str(path), "--workers", "1", "--out", str(out))
+    runs = isolated_home / "marskit-home" / "runs"
+    wait_for(lambda: any(runs.glob("*/checkpoint/state.json")), timeout=120)
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(60) == 143
+    line = stderr_line(process)
+    assert line.startswith("marskit: interrupted: 0 of 1 trials finished, 1 stopped at their last checkpoint")
+    assert line.endswith(f"marskit sweep {path} --out {out}")

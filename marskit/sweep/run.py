@@ -92,10 +92,10 @@ def run_sweep(
     )
     try:
         scheduler.run()
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         scheduler.flush()
         backend.interrupt(list(scheduler.running))
-        raise SweepInterrupted(scheduler.interrupted_message()) from None
+        raise SweepInterrupted(scheduler.interrupted_message()) from exc  # the cause names the signal
     finally:
         backend.close()
     if scheduler.interrupted:
