@@ -14,11 +14,9 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-import numpy as np
-
 from marskit.bench import method_label, summary_table
 from marskit.finetune import FinetuneConfig
-from marskit.plots import Curve, align, plot_curves
+from marskit.plots import plot_curves, record_curves
 from marskit.representation import RepresentationConfig
 
 
@@ -54,16 +52,6 @@ def read_at(record: dict, steps: int) -> dict:
     return {**record, "curve": curve, "final_return": curve[-1][1], "best_return": best}
 
 
-def curves(records: list[dict]) -> list[Curve]:
-    found = []
-    for label in sorted({variant(r) for r in records}):
-        group = [r for r in records if variant(r) == label]
-        seeds = [(np.array([p[0] for p in r["curve"]]), np.array([p[1] for p in r["curve"]])) for r in group]
-        grid, values = align(seeds)
-        found.append(Curve(label, grid, values.mean(0), values.std(0), len(group)))
-    return found
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("sources", nargs="+", help="FILE or FILE:METHOD,METHOD")
@@ -81,7 +69,7 @@ def main() -> None:
             f"best {record['best_return']:.0f}, {record['env_steps_per_second']:.0f} env steps/s"
         )
     if args.plot:
-        plot_curves(curves(records), args.title, args.plot)
+        plot_curves(record_curves(records, variant), args.title, args.plot)
 
 
 if __name__ == "__main__":

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import os
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -63,6 +65,16 @@ def align(seeds: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.nd
     count = min(len(steps) for steps, _ in seeds)
     grid = np.asarray(seeds[0][0][:count], dtype=float)
     return grid, np.stack([np.interp(grid, steps, values) for steps, values in seeds])
+
+
+def record_curves(records: list[dict[str, Any]], label: Callable[[dict[str, Any]], str]) -> list[Curve]:
+    """Mean and std over seeds of each label's curve, from records with a `curve` of (step, return)."""
+    found = []
+    for name in sorted({label(r) for r in records if r.get("curve")}):
+        seeds = [np.asarray(r["curve"], dtype=float) for r in records if r.get("curve") and label(r) == name]
+        steps, values = align([(s[:, 0], s[:, 1]) for s in seeds])
+        found.append(Curve(name, steps, values.mean(axis=0), values.std(axis=0), len(seeds)))
+    return found
 
 
 def curves(runs: list[Run]) -> list[Curve]:

@@ -18,11 +18,12 @@ from __future__ import annotations
 import argparse
 import json
 import re
+from operator import itemgetter
 from pathlib import Path
 
 import numpy as np
 
-from marskit.plots import Curve, align, plot_panels
+from marskit.plots import plot_panels, record_curves
 from marskit.sweep.report import method_label
 
 PAPER = {"Hopper-v5": 3219, "Walker2d-v5": 4961, "HalfCheetah-v5": 6593, "Ant-v5": 4306}  # MARS-TD3, Table 8
@@ -78,16 +79,6 @@ def table(records: list[dict], env: str, budgets: list[int]) -> str:
     return "\n".join(lines)
 
 
-def curves(records: list[dict], env: str) -> list[Curve]:
-    found = []
-    for name in sorted({r["label"] for r in records if r["env"] == env}):
-        group = [r for r in records if r["env"] == env and r["label"] == name]
-        seeds = [(np.array([s for s, _ in r["curve"]]), np.array([v for _, v in r["curve"]])) for r in group]
-        grid, values = align(seeds)
-        found.append(Curve(name, grid, values.mean(0), values.std(0), len(group)))
-    return found
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("sources", nargs="+", help="results.jsonl files; FILE@ENV where records lack env")
@@ -104,7 +95,9 @@ def main() -> None:
             print(f"- {record['label']} seed {record['seed']}: {shown}")
         print()
     if args.plot:
-        plot_panels({f"{env} · constant:8": curves(records, env) for env in envs}, args.plot)
+        rows = {env: [r for r in records if r["env"] == env] for env in envs}
+        panels = {f"{env} · constant:8": record_curves(rows[env], itemgetter("label")) for env in envs}
+        plot_panels(panels, args.plot)
 
 
 if __name__ == "__main__":

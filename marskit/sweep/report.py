@@ -17,7 +17,7 @@ import numpy as np
 
 from marskit.core.atomic import write_text_atomic
 from marskit.core.extras import available, install_hint
-from marskit.plots import Curve, align, plot_panels
+from marskit.plots import plot_panels, record_curves
 
 log = logging.getLogger(__name__)
 
@@ -134,16 +134,7 @@ def plot_records(
     found: dict[str, list[dict[str, Any]]], label: Callable[[dict[str, Any]], str], out: Path
 ) -> Path:
     """Mean and std over seeds of each label's curve, one panel per group (runs may live elsewhere)."""
-    panels: dict[str, list[Curve]] = {}
-    for title, group in found.items():
-        panels[title] = []
-        for name in sorted({label(r) for r in group}):
-            seeds = [
-                np.asarray(r["curve"], dtype=float) for r in group if label(r) == name and r.get("curve")
-            ]
-            if seeds:
-                steps, values = align([(s[:, 0], s[:, 1]) for s in seeds])
-                panels[title].append(Curve(name, steps, values.mean(axis=0), values.std(axis=0), len(seeds)))
+    panels = {title: record_curves(group, label) for title, group in found.items()}
     return plot_panels(panels, out)
 
 
