@@ -53,11 +53,6 @@ class FinetuneConfig:
     )
     representation_every: int = setting(10_000, "environment steps between representation updates")
     representation_steps: int = setting(200, "sc-VAE gradient steps per representation update")
-    relabel_factor: float = setting(
-        0.0,
-        "with representation_updates: after each update, re-encode a stored latent action whose decoded "
-        "sequence errs by more than this many times the mean error of fresh encodings (0: never)",
-    )
     learner: Any = setting(
         None, "the learner's config: a [learner] table of the fields of TD3Config, DDPGConfig or PPOConfig"
     )
@@ -73,11 +68,6 @@ class FinetuneConfig:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
         if self.learning_starts < 0 or self.representation_steps < 0:
             raise ConfigError("learning_starts and representation_steps must be >= 0")
-        if self.relabel_factor < 0:
-            raise ConfigError(f"relabel_factor must be >= 0, got {self.relabel_factor}")
-        if self.relabel_factor > 0 and not (self.representation_updates and spec.replay):
-            replay = ", ".join(name for name, learner in LEARNERS.items() if learner.replay)
-            raise ConfigError(f"relabel_factor needs representation_updates = true and one of {replay}")
         if not 0.0 < self.gamma <= 1.0:
             raise ConfigError(f"gamma must be in (0, 1], got {self.gamma}")
         learner = self.learner

@@ -24,7 +24,7 @@ from marskit.finetune.config import FinetuneConfig
 from marskit.finetune.methods import to_box
 from marskit.finetune.online import OnlineRepresentation
 from marskit.finetune.policy import Policy
-from marskit.learners import DriverSettings, OffPolicyDriver, Transition, learner_spec
+from marskit.learners import DriverSettings, Transition, learner_spec
 from marskit.representation import Representation
 
 RECENT_STATES = 256  # decision states kept for the decoded-action statistics of train.csv
@@ -137,11 +137,7 @@ class FinetuneLoop:
             self.online.record(info)
             if self.env_steps >= self.next_representation:
                 self.next_representation += cfg.representation_every
-                metrics = self.online.update(cfg.representation_steps)
-                if cfg.relabel_factor > 0:
-                    assert isinstance(self.driver, OffPolicyDriver)  # the config admits replay learners only
-                    metrics |= self.online.relabel(self.driver.buffer, cfg.relabel_factor)
-                self.run.log("representation", self.env_steps, metrics)
+                self.run.log("representation", self.env_steps, self.online.update(cfg.representation_steps))
         return next_obs, bool(terminated or truncated)
 
     def _reset(self) -> np.ndarray:

@@ -26,7 +26,6 @@ DriverFactory = Callable[[Any, torch.device, int, DriverSettings], Driver]
 class LearnerSpec:
     config: type  # the learner's frozen config dataclass
     build: DriverFactory
-    replay: bool  # learns from a replay buffer of stored decisions (off-policy)
 
 
 def _off_policy(cls: type) -> DriverFactory:
@@ -45,9 +44,9 @@ def _on_policy(cls: type) -> DriverFactory:
 
 
 LEARNERS: dict[str, LearnerSpec] = {
-    "td3": LearnerSpec(TD3Config, _off_policy(TD3), replay=True),
-    "ddpg": LearnerSpec(DDPGConfig, _off_policy(DDPG), replay=True),
-    "ppo": LearnerSpec(PPOConfig, _on_policy(PPO), replay=False),
+    "td3": LearnerSpec(TD3Config, _off_policy(TD3)),
+    "ddpg": LearnerSpec(DDPGConfig, _off_policy(DDPG)),
+    "ppo": LearnerSpec(PPOConfig, _on_policy(PPO)),
 }
 
 

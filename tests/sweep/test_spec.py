@@ -74,11 +74,11 @@ def test_a_trial_is_named_by_its_settings_away_from_the_defaults(tmp_path, monke
         return [t.name for t in plan_sweep(load_spec(write_toml(tmp_path / "s.toml", values))).trials]
 
     plain = names()
-    assert names(relabel_factor=0.0, gamma=0.99) == plain  # defaults spelled out: the same trial
+    assert names(log_every=5000, gamma=0.99) == plain  # defaults spelled out: the same trial
     # an older marskit, without a setting that today's has at its default, named the same trial
     to_dict = plan.config_to_dict
     monkeypatch.setattr(
-        plan, "config_to_dict", lambda c: {k: v for k, v in to_dict(c).items() if k != "relabel_factor"}
+        plan, "config_to_dict", lambda c: {k: v for k, v in to_dict(c).items() if k != "log_every"}
     )
     assert names() == plain
     monkeypatch.undo()
