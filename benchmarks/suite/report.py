@@ -3,8 +3,8 @@ several budgets, with MARS-TD3's median against TD3-frameskip's and the paper's 
 
 python benchmarks/suite/report.py benchmarks/suite/results/mars/results.jsonl \
     benchmarks/suite/results/baselines/results.jsonl \
-    "benchmarks/suite/results/mars-relabel/results.jsonl=MARS-TD3 (relabelled online updates)" \
-    benchmarks/results/hopper-c8-table.jsonl@Hopper-v5:frameskip,advance \
+    "benchmarks/suite/results/mars-relabel/results.jsonl=MARS-TD3, online updates" \
+    benchmarks/results/hopper-c8-default.jsonl@Hopper-v5:frameskip \
     --at 100000 200000 300000 --plot docs/img/suite-c8.png
 
 A source is a results.jsonl of `marskit sweep` or of benchmarks/learning.py, written
