@@ -13,6 +13,7 @@ import pytest
 
 from marskit.data.workers import WorkerCrashed, run_workers
 from tests.data.helpers import hopper
+from tests.sweep.helpers import tiny_spec, write_toml
 
 pytestmark = pytest.mark.slow
 PARALLEL_COLLECT = (
@@ -135,8 +136,6 @@ def test_a_worker_crash_is_reported_with_its_error() -> None:
 
 
 def test_sigterm_stops_a_sweep_with_143_and_the_command_that_continues(isolated_home: Path) -> None:
-    from tests.sweep.helpers import tiny_spec, write_toml
-
     spec = tiny_spec(methods=["frameskip"], steps=1_000_000)
     spec["finetune"]["checkpoint_every"] = 1000
     path = write_toml(isolated_home / "long.toml", spec)

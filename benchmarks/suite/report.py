@@ -40,7 +40,10 @@ def load(sources: list[str]) -> list[dict]:
         if parts is None:
             raise SystemExit(f"{source!r} is not FILE[@ENV][:METHOD,...][=LABEL]")
         methods = set(parts["methods"].split(",")) if parts["methods"] else None
-        for line in Path(parts["path"]).read_text().splitlines():
+        path = Path(parts["path"])
+        if not path.is_file():
+            raise SystemExit(f"{path}: no such results file")
+        for line in path.read_text().splitlines():
             record = json.loads(line) if line.strip() else None
             if not record or record.get("status", "ok") != "ok" or not record.get("curve"):
                 continue
@@ -62,20 +65,20 @@ def table(records: list[dict], env: str, budgets: list[int]) -> str:
         f"| method | seeds | {heads} | {budgets[-1] // 1000}k mean ± std | median / frameskip's | paper |",
         "| --- | ---: | " + " | ".join("---:" for _ in budgets) + " | ---: | ---: | ---: |",
     ]
-    medians: dict[str, list[float]] = {}
+    columns: dict[str, list[list[float]]] = {}  # per label: the seeds' returns at each budget
     for name in sorted({r["label"] for r in mine}):
         group = [r for r in mine if r["label"] == name]
-        columns = [[v for r in group if (v := value_at(r, b)) is not None] for b in budgets]
-        medians[name] = [float(np.median(c)) if c else float("nan") for c in columns]
+        columns[name] = [[v for r in group if (v := value_at(r, b)) is not None] for b in budgets]
+    medians = {name: [float(np.median(c)) if c else float("nan") for c in cs] for name, cs in columns.items()}
     frameskip = medians.get("TD3-frameskip")
     for name, values in medians.items():
-        group = [r for r in mine if r["label"] == name]
-        last = np.array([v for r in group if (v := value_at(r, budgets[-1])) is not None])
+        last = np.array(columns[name][-1])
+        seeds = max(len(c) for c in columns[name])
         final = f"{last.mean():.0f} ± {last.std():.0f}" if len(last) else "-"
         ratio = f"{values[-1] / frameskip[-1]:.2f}x" if frameskip and name.startswith("MARS") else ""
         paper = str(PAPER.get(env, "")) if name == "MARS-TD3" else ""
         shown = " | ".join("-" if np.isnan(v) else f"{v:.0f}" for v in values)
-        lines.append(f"| {name} | {len(group)} | {shown} | {final} | {ratio} | {paper} |")
+        lines.append(f"| {name} | {seeds} | {shown} | {final} | {ratio} | {paper} |")
     return "\n".join(lines)
 
 
